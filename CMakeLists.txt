@@ -1,0 +1,26 @@
+cmake_minimum_required(VERSION 3.18)
+project(sfvo VERSION 0.1.0 LANGUAGES CXX)
+
+# Every dependency comes from Debian's packages (see tools/install_deps.sh). On the GPU machine the
+# same sources build against PyTorch's bundled LibTorch 2.x (docs/gpu.md).
+option(SFVO_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(SFVO_BUILD_TOOLS "Build the command line programs" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+include(cmake/SfvoTargets.cmake)
+
+add_subdirectory(sfvo/core)
+add_subdirectory(sfvo/geometry)
+# add_subdirectory(sfvo/solver)
+
+if(SFVO_BUILD_TOOLS)
+  # add_subdirectory(tools)
+endif()
+
+if(SFVO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

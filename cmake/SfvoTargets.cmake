@@ -1,0 +1,51 @@
+# Shared build settings, carried by interface targets rather than global flags.
+
+find_package(Torch REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(cxxopts REQUIRED)
+find_package(Threads REQUIRED)
+
+# C++17 and warnings for every sfvo target.
+add_library(sfvo_options INTERFACE)
+target_compile_features(sfvo_options INTERFACE cxx_std_17)
+target_compile_options(sfvo_options INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
+target_include_directories(sfvo_options INTERFACE ${PROJECT_SOURCE_DIR})
+
+# LibTorch with its required flags (the libstdc++ ABI define travels with the torch target).
+add_library(sfvo_torch INTERFACE)
+target_link_libraries(sfvo_torch INTERFACE ${TORCH_LIBRARIES})
+if(TORCH_CXX_FLAGS)
+  separate_arguments(_sfvo_torch_flags UNIX_COMMAND "${TORCH_CXX_FLAGS}")
+  target_compile_options(sfvo_torch INTERFACE ${_sfvo_torch_flags})
+endif()
+if(TARGET torch_cuda OR TORCH_CUDA_LIBRARIES)
+  set(SFVO_TORCH_HAS_CUDA ON)
+else()
+  set(SFVO_TORCH_HAS_CUDA OFF)
+endif()
+message(STATUS "sfvo: LibTorch ${Torch_VERSION}, CUDA build: ${SFVO_TORCH_HAS_CUDA}")
+
+# One precompiled header for the LibTorch headers, built once and reused by every target: a
+# LibTorch translation unit takes tens of seconds on CI's two cores without it.
+add_library(sfvo_pch STATIC ${PROJECT_SOURCE_DIR}/cmake/pch_anchor.cpp)
+target_link_libraries(sfvo_pch PUBLIC sfvo_options sfvo_torch)
+target_precompile_headers(sfvo_pch PRIVATE <torch/torch.h> <vector> <string> <memory>)
+
+# sfvo_add_library(NAME sources... DEPS targets...): a library of the sfvo/ tree, sharing the PCH.
+function(sfvo_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_link_libraries(${name} PUBLIC sfvo_options sfvo_torch ${ARG_DEPS})
+  target_precompile_headers(${name} REUSE_FROM sfvo_pch)
+endfunction()
+
+# sfvo_add_executable(NAME sources... DEPS targets...): a thin program over the libraries.
+function(sfvo_add_executable name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE sfvo_options sfvo_torch ${ARG_DEPS})
+  target_precompile_headers(${name} REUSE_FROM sfvo_pch)
+endfunction()

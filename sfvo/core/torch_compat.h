@@ -1,0 +1,23 @@
+#pragma once
+
+// The one place where LibTorch 1.13 (Debian, CPU) and LibTorch 2.x (PyTorch's bundled build, CUDA)
+// differ for this project. Everything else uses APIs present in both.
+
+#include <torch/torch.h>
+#include <torch/version.h>
+
+#define SFVO_TORCH_AT_LEAST(major, minor) \
+  (TORCH_VERSION_MAJOR > (major) || (TORCH_VERSION_MAJOR == (major) && TORCH_VERSION_MINOR >= (minor)))
+
+namespace sfvo::compat {
+
+/// "1.13.1" etc., for logs and checkpoint metadata.
+inline std::string torch_version() { return TORCH_VERSION; }
+
+/// True where at::scaled_dot_product_attention exists (LibTorch 2.0 and later).
+constexpr bool kHasScaledDotProductAttention = SFVO_TORCH_AT_LEAST(2, 0);
+
+/// True when this process can run CUDA kernels (a CUDA build of LibTorch and a visible GPU).
+inline bool cuda_available() { return torch::cuda::is_available(); }
+
+}  // namespace sfvo::compat

@@ -1,0 +1,25 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# Shared test main and helpers; the fixtures folder is ../shared beside the checkout.
+get_filename_component(SFVO_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+set(SFVO_SHARED_DIR "${SFVO_SHARED_DIR}" CACHE PATH "The shared fixtures folder")
+sfvo_add_library(sfvo_test_main SOURCES main.cpp support.cpp DEPS Catch2::Catch2)
+target_compile_definitions(sfvo_test_main PUBLIC SFVO_SHARED_DIR="${SFVO_SHARED_DIR}")
+
+# sfvo_add_test(NAME sources... DEPS targets...): one Catch2 executable per module. On a LibTorch
+# without CUDA the [cuda] cases are not registered with CTest at all; on a CUDA build they are,
+# and skip themselves at run time when no GPU is visible.
+function(sfvo_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  sfvo_add_executable(${name} SOURCES ${ARG_SOURCES} DEPS sfvo_test_main ${ARG_DEPS})
+  if(SFVO_TORCH_HAS_CUDA)
+    catch_discover_tests(${name} PROPERTIES TIMEOUT 1200)
+  else()
+    catch_discover_tests(${name} TEST_SPEC "~[cuda]" PROPERTIES TIMEOUT 1200)
+  endif()
+endfunction()
+
+add_subdirectory(core)
+# add_subdirectory(geometry)
+# add_subdirectory(solver)

@@ -1,0 +1,35 @@
+#include "tests/support.h"
+
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <filesystem>
+
+#include <unistd.h>
+
+namespace sfvo::test {
+
+std::string shared_path(const std::string& relative) { return std::string(SFVO_SHARED_DIR) + "/" + relative; }
+
+std::string make_temp_dir(const std::string& prefix) {
+  static std::atomic<int> counter{0};
+  const auto dir = std::filesystem::temp_directory_path() /
+                   (prefix + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+bool cuda_or_skip() {
+  if (torch::cuda::is_available()) return true;
+  WARN("skipped: no CUDA device visible");
+  return false;
+}
+
+double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
+  REQUIRE(a.sizes() == b.sizes());
+  if (a.numel() == 0) return 0.0;
+  return (a.to(torch::kCPU, torch::kFloat64) - b.to(torch::kCPU, torch::kFloat64)).abs().max().item<double>();
+}
+
+}  // namespace sfvo::test

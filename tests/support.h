@@ -1,0 +1,21 @@
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+
+namespace sfvo::test {
+
+/// Path of a file under the shared fixtures folder (../shared beside the checkout).
+std::string shared_path(const std::string& relative);
+
+/// A fresh empty directory under the system temp dir, unique per call.
+std::string make_temp_dir(const std::string& prefix);
+
+/// True when CUDA tests can run; otherwise logs why they are skipped.
+bool cuda_or_skip();
+
+/// Largest absolute difference between two tensors of the same shape (as double).
+double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b);
+
+}  // namespace sfvo::test
