@@ -2,5 +2,6 @@ sfvo_add_library(sfvo_core
   SOURCES
     atomic_file.cpp
     error.cpp
-    npy.cpp)
+    npy.cpp
+    timer.cpp)
 add_library(sfvo::core ALIAS sfvo_core)

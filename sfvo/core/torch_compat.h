@@ -20,4 +20,10 @@ constexpr bool kHasScaledDotProductAttention = SFVO_TORCH_AT_LEAST(2, 0);
 /// True when this process can run CUDA kernels (a CUDA build of LibTorch and a visible GPU).
 inline bool cuda_available() { return torch::cuda::is_available(); }
 
+/// Waits for the kernels queued on a CUDA device (torch::cuda::synchronize exists in both versions;
+/// on a CPU-only build it throws, so callers only reach it with a CUDA device).
+inline void cuda_synchronize(const torch::Device& device) {
+  torch::cuda::synchronize(device.has_index() ? device.index() : -1);
+}
+
 }  // namespace sfvo::compat

@@ -1,0 +1,9 @@
+#pragma once
+
+// One function per `sfvo_bench <name>` subcommand; each parses its own flags and prints figures.
+
+namespace sfvo::bench {
+
+int run_pnp(int argc, char** argv);
+
+}  // namespace sfvo::bench

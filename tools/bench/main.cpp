@@ -1,0 +1,33 @@
+// sfvo_bench <benchmark> [flags]: prints measured figures; it asserts nothing.
+#include <cstdio>
+#include <exception>
+#include <functional>
+#include <map>
+#include <string>
+
+#include "sfvo/core/error.h"
+#include "tools/bench/benchmarks.h"
+
+int main(int argc, char** argv) {
+  const std::map<std::string, std::function<int(int, char**)>> benchmarks = {
+      {"pnp", sfvo::bench::run_pnp},
+  };
+  auto usage = [&] {
+    std::fprintf(stderr, "usage: sfvo_bench <benchmark> [--help]; benchmarks:");
+    for (const auto& entry : benchmarks) std::fprintf(stderr, " %s", entry.first.c_str());
+    std::fprintf(stderr, "\n");
+    return 2;
+  };
+  if (argc < 2) return usage();
+  const auto found = benchmarks.find(argv[1]);
+  if (found == benchmarks.end()) return usage();
+  try {
+    return found->second(argc - 1, argv + 1);
+  } catch (const sfvo::InputError& error) {
+    std::fprintf(stderr, "sfvo_bench: %s\n", error.what());
+    return 2;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "sfvo_bench: %s\n", error.what());
+    return 1;
+  }
+}
