@@ -21,5 +21,5 @@ function(sfvo_add_test name)
 endfunction()
 
 add_subdirectory(core)
-# add_subdirectory(geometry)
-# add_subdirectory(solver)
+add_subdirectory(geometry)
+add_subdirectory(solver)

@@ -1,5 +1,8 @@
 sfvo_add_library(sfvo_geometry
   SOURCES
+    projection.cpp
+    se3.cpp
+    so3.cpp
     stereo_camera.cpp
   DEPS sfvo::core)
 add_library(sfvo::geometry ALIAS sfvo_geometry)

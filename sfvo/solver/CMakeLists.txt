@@ -1,0 +1,7 @@
+sfvo_add_library(sfvo_solver
+  SOURCES
+    pnp.cpp
+    pnp_options.cpp
+    procrustes.cpp
+  DEPS sfvo::geometry sfvo::core)
+add_library(sfvo::solver ALIAS sfvo_solver)

@@ -1,0 +1,28 @@
+#include "sfvo/solver/pnp_options.h"
+
+#include <stdexcept>
+
+namespace sfvo {
+
+PnpMode pnp_mode_from_string(const std::string& name) {
+  if (name == "decoupled") return PnpMode::kDecoupled;
+  if (name == "coupled") return PnpMode::kCoupled;
+  throw std::invalid_argument("solver.mode: expected \"decoupled\" or \"coupled\", got \"" + name + "\"");
+}
+
+std::string to_string(PnpMode mode) { return mode == PnpMode::kDecoupled ? "decoupled" : "coupled"; }
+
+void PnpOptions::validate() const {
+  std::string problems;
+  auto rule = [&](bool ok, const std::string& text) {
+    if (!ok) problems += (problems.empty() ? "" : "; ") + text;
+  };
+  rule(iterations > 0, "solver.iterations = " + std::to_string(iterations) + " violates > 0");
+  rule(min_correspondences >= 3, "solver.min_correspondences = " + std::to_string(min_correspondences) + " violates >= 3");
+  rule(relative_damping >= 0 && relative_damping < 1, "solver.relative_damping violates 0 <= x < 1");
+  rule(rank_tolerance > 0 && rank_tolerance < 1, "solver.rank_tolerance violates 0 < x < 1");
+  rule(condition_tolerance > 0 && condition_tolerance < 1, "solver.condition_tolerance violates 0 < x < 1");
+  if (!problems.empty()) throw std::invalid_argument(problems);
+}
+
+}  // namespace sfvo

@@ -1,0 +1,36 @@
+#pragma once
+
+#include <string>
+
+namespace sfvo {
+
+/// How the solver uses the confidence weights (paper Table IV).
+enum class PnpMode {
+  kDecoupled,  ///< separate rotation and translation weights; Wahba (SVD) + linear translation (Alg. 1)
+  kCoupled,    ///< one weight per correspondence; weighted least-squares PnP by Gauss-Newton on SE(3)
+};
+
+PnpMode pnp_mode_from_string(const std::string& name);  ///< "decoupled" | "coupled"; throws naming the value
+std::string to_string(PnpMode mode);
+
+struct PnpOptions {
+  /// Solver iterations K (paper: 20 from identity in training; fewer suffice when warm-started).
+  int iterations = 20;
+  PnpMode mode = PnpMode::kDecoupled;
+  /// A problem needs at least this many correspondences with positive weight (over both directions).
+  int min_correspondences = 3;
+  /// Damping of the translation normal equations, relative to their mean eigenvalue (the "eps I"
+  /// of Alg. 1 made scale-free, so it neither biases large problems nor vanishes for small weights).
+  double relative_damping = 1e-9;
+  /// Rotation is unobservable (invalid) when s2 / s1 of the Wahba matrix falls below this.
+  double rank_tolerance = 1e-7;
+  /// Translation is unobservable (invalid) when det(A) / (tr(A)/3)^3 falls below this.
+  double condition_tolerance = 1e-6;
+  /// Keep (R, t) after every iteration in PnpSolution::history (convergence studies).
+  bool record_history = false;
+
+  /// Throws std::invalid_argument naming every field that violates its rule.
+  void validate() const;
+};
+
+}  // namespace sfvo

@@ -1,0 +1,5 @@
+sfvo_add_test(test_geometry
+  SOURCES
+    test_so3_se3.cpp
+    test_projection.cpp
+  DEPS sfvo::geometry)

@@ -1,0 +1,44 @@
+#include <catch2/catch.hpp>
+
+#include "sfvo/geometry/so3.h"
+#include "sfvo/solver/procrustes.h"
+#include "tests/solver/synthetic_problem.h"
+#include "tests/support.h"
+
+TEST_CASE("procrustes returns the rotation that aligns weighted vector pairs", "[solver][procrustes]") {
+  torch::manual_seed(41);
+  const auto R_true = sfvo::test::random_rotations(16, 170.0, torch::kFloat64);
+  const auto a = sfvo::test::normalized(torch::randn({16, 30, 3}, torch::kFloat64));
+  const auto c = torch::bmm(a, R_true.transpose(1, 2));
+  const auto H = torch::bmm(c.transpose(1, 2), a);
+  const auto result = sfvo::procrustes_rotation(H);
+  CHECK(sfvo::test::max_abs_diff(result.R, R_true) < 1e-12);
+}
+
+TEST_CASE("procrustes keeps det(R) = +1 for reflected input", "[solver][procrustes]") {
+  const auto H = torch::diag(torch::tensor({3.0, 2.0, -1.0}, torch::kFloat64)).unsqueeze(0);
+  const auto R = sfvo::procrustes_rotation(H).R;
+  CHECK(torch::det(R).item<double>() == Approx(1.0));
+  CHECK(sfvo::test::max_abs_diff(R, torch::eye(3, torch::kFloat64).unsqueeze(0)) < 1e-12);
+}
+
+TEST_CASE("procrustes gradient matches central differences, also with the reflection fix", "[solver][procrustes][gradients]") {
+  torch::manual_seed(42);
+  for (double last : {0.7, -0.7}) {
+    auto H = (torch::diag(torch::tensor({3.0, 1.5, last}, torch::kFloat64)) + 0.2 * torch::randn({3, 3}, torch::kFloat64)).unsqueeze(0);
+    H.requires_grad_(true);
+    const auto G = torch::randn({1, 3, 3}, torch::kFloat64);
+    const auto grad = torch::autograd::grad({(sfvo::procrustes_rotation(H).R * G).sum()}, {H})[0];
+    const double h = 1e-6;
+    for (int64_t i = 0; i < 9; ++i) {
+      torch::NoGradGuard no_grad;
+      auto plus = H.detach().clone();
+      auto minus = H.detach().clone();
+      plus.view(-1)[i] += h;
+      minus.view(-1)[i] -= h;
+      const double numeric =
+          ((sfvo::procrustes_rotation(plus).R * G).sum().item<double>() - (sfvo::procrustes_rotation(minus).R * G).sum().item<double>()) / (2 * h);
+      CHECK(grad.view(-1)[i].item<double>() == Approx(numeric).margin(1e-7));
+    }
+  }
+}
