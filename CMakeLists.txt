@@ -17,7 +17,7 @@ add_subdirectory(sfvo/geometry)
 add_subdirectory(sfvo/solver)
 
 if(SFVO_BUILD_TOOLS)
-  # add_subdirectory(tools)
+  add_subdirectory(tools)
 endif()
 
 if(SFVO_BUILD_TESTS)

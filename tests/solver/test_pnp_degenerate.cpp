@@ -2,9 +2,10 @@
 
 #include <limits>
 
-#include "tests/solver/synthetic_problem.h"
+#include "sfvo/solver/synthetic_problem.h"
 #include "tests/support.h"
 
+using namespace sfvo;
 using namespace sfvo::test;
 
 namespace {

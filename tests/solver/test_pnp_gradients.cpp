@@ -1,8 +1,9 @@
 #include <catch2/catch.hpp>
 
-#include "tests/solver/synthetic_problem.h"
+#include "sfvo/solver/synthetic_problem.h"
 #include "tests/support.h"
 
+using namespace sfvo;
 using namespace sfvo::test;
 
 namespace {

@@ -5,12 +5,13 @@
 #include <cstdio>
 
 #include "sfvo/geometry/se3.h"
-#include "tests/solver/synthetic_problem.h"
+#include "sfvo/solver/synthetic_problem.h"
 #include "tests/support.h"
 
 using sfvo::PnpMode;
 using sfvo::PnpOptions;
 using sfvo::PnpSolver;
+using namespace sfvo;
 using namespace sfvo::test;
 
 namespace {
@@ -85,27 +86,6 @@ TEST_CASE("float32 solver agrees with float64 to float precision", "[solver][pnp
   CHECK(translation_error_m(solution.t_next_cur.to(torch::kFloat64), data.t_true).max().item<double>() < 5e-4);
 }
 
-namespace {
-
-// Adds pixel noise to the bearings and replaces a fraction of them by random outliers; returns the
-// outlier mask [B, N].
-torch::Tensor corrupt(sfvo::Correspondences& c, double noise_px, double outlier_fraction, double focal_px) {
-  const auto sizes = c.bearings.sizes();
-  auto x = c.bearings.select(2, 0) / c.bearings.select(2, 2);
-  auto y = c.bearings.select(2, 1) / c.bearings.select(2, 2);
-  x = x + torch::randn_like(x) * (noise_px / focal_px);
-  y = y + torch::randn_like(y) * (noise_px / focal_px);
-  const auto outlier = torch::rand({sizes[0], sizes[1]}, c.bearings.options()) < outlier_fraction;
-  // Outliers: observations moved by 20-60 px in a random direction (wrong matches, moving objects).
-  const auto angle = torch::rand_like(x) * (2 * M_PI);
-  const auto shift = (20.0 + torch::rand_like(x) * 40.0) / focal_px;
-  x = torch::where(outlier, x + shift * angle.cos(), x);
-  y = torch::where(outlier, y + shift * angle.sin(), y);
-  c.bearings = normalized(torch::stack({x, y, torch::ones_like(x)}, -1));
-  return outlier;
-}
-
-}  // namespace
 
 TEST_CASE("weights that down-weight outliers keep the solver accurate under noise and 30% outliers",
           "[solver][pnp][opencv]") {
@@ -115,22 +95,19 @@ TEST_CASE("weights that down-weight outliers keep the solver accurate under nois
   spec.points = 1000;
   auto data = make_problem(spec);
   const double focal = 500.0, noise_px = 0.5;
-  const auto outlier_fwd = corrupt(data.problem.forward, noise_px, 0.3, focal);
-  const auto outlier_bwd = corrupt(data.problem.backward, noise_px, 0.3, focal);
-  auto down_weight = [](sfvo::Correspondences& c, const torch::Tensor& outlier) {
-    const auto factor = torch::where(outlier, torch::full(outlier.sizes(), 0.01, torch::kFloat64),
-                                     torch::ones(outlier.sizes(), torch::kFloat64));
-    c.rotation_weights = c.rotation_weights * factor;
-    c.translation_weights = c.translation_weights * factor;
-  };
-  auto uniform = data.problem;  // depth-structured weights, outliers not down-weighted
-  down_weight(data.problem.forward, outlier_fwd);
-  down_weight(data.problem.backward, outlier_bwd);
+  // The same corrupted observations, once with the outliers down-weighted and once not.
+  auto uniform = data;
+  torch::manual_seed(12);
+  corrupt_observations(data.problem.forward, noise_px, 0.3, focal, 0.01);
+  corrupt_observations(data.problem.backward, noise_px, 0.3, focal, 0.01);
+  torch::manual_seed(12);
+  corrupt_observations(uniform.problem.forward, noise_px, 0.3, focal, 1.0);
+  corrupt_observations(uniform.problem.backward, noise_px, 0.3, focal, 1.0);
   const auto solution = make_solver(20)->forward(data.problem);
   const auto rot_err = rotation_error_deg(solution.R_next_cur, data.R_true);
   const auto trans_err = translation_error_m(solution.t_next_cur, data.t_true);
 
-  const auto unweighted = make_solver(20)->forward(uniform);
+  const auto unweighted = make_solver(20)->forward(uniform.problem);
   const auto rot_err_unweighted = rotation_error_deg(unweighted.R_next_cur, data.R_true);
   const auto trans_err_unweighted = translation_error_m(unweighted.t_next_cur, data.t_true);
 
@@ -185,8 +162,8 @@ TEST_CASE("solver converges within the iteration counts stated in docs/solver.md
   SyntheticSpec spec;
   spec.batch = 64;
   auto data = make_problem(spec);
-  corrupt(data.problem.forward, 0.5, 0.0, 500.0);
-  corrupt(data.problem.backward, 0.5, 0.0, 500.0);
+  corrupt_observations(data.problem.forward, 0.5, 0.0, 500.0, 1.0);
+  corrupt_observations(data.problem.backward, 0.5, 0.0, 500.0, 1.0);
   auto solver = make_solver(30, PnpMode::kDecoupled, true);
   const auto cold = solver->forward(data.problem);
   // Warm start: the motion of the previous frame, which in a smooth trajectory is a few degrees

@@ -2,13 +2,13 @@
 
 #include "sfvo/geometry/so3.h"
 #include "sfvo/solver/procrustes.h"
-#include "tests/solver/synthetic_problem.h"
+#include "sfvo/solver/synthetic_problem.h"
 #include "tests/support.h"
 
 TEST_CASE("procrustes returns the rotation that aligns weighted vector pairs", "[solver][procrustes]") {
   torch::manual_seed(41);
-  const auto R_true = sfvo::test::random_rotations(16, 170.0, torch::kFloat64);
-  const auto a = sfvo::test::normalized(torch::randn({16, 30, 3}, torch::kFloat64));
+  const auto R_true = sfvo::random_rotations(16, 170.0, torch::kFloat64);
+  const auto a = sfvo::normalized(torch::randn({16, 30, 3}, torch::kFloat64));
   const auto c = torch::bmm(a, R_true.transpose(1, 2));
   const auto H = torch::bmm(c.transpose(1, 2), a);
   const auto result = sfvo::procrustes_rotation(H);

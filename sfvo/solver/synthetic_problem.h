@@ -1,7 +1,7 @@
 #pragma once
 
-// Synthetic bidirectional PnP problems with known motion, shared by the solver tests and built
-// from the geometry library, so the solver is checked against an independent construction.
+// Synthetic bidirectional PnP problems with known motion, built from the geometry library alone:
+// the solver tests, the benchmark and the demo use them.
 
 #include <torch/torch.h>
 
@@ -9,14 +9,17 @@
 #include "sfvo/geometry/so3.h"
 #include "sfvo/solver/pnp.h"
 
-namespace sfvo::test {
+namespace sfvo {
 
+/// A batch of problems and the motion that generated them.
 struct SyntheticProblem {
   PnpProblem problem;
   torch::Tensor R_true;  // [B, 3, 3]
   torch::Tensor t_true;  // [B, 3]
 };
 
+/// What to generate: B problems of N correspondences per direction, motions up to the given
+/// angle and translation, points between the depths (uniform in inverse depth).
 struct SyntheticSpec {
   int64_t batch = 4;
   int64_t points = 200;  // per direction
@@ -80,6 +83,33 @@ inline SyntheticProblem make_problem(const SyntheticSpec& spec) {
   return out;
 }
 
+/// Adds Gaussian pixel noise (focal_px converts it to normalized coordinates) to every bearing and
+/// moves a random fraction of them 20-60 px away (wrong matches, moving objects); their weights are
+/// multiplied by outlier_weight (1 keeps them). Returns the outlier mask [B, N] of one direction.
+inline torch::Tensor corrupt_observations(Correspondences& c, double noise_px, double outlier_fraction, double focal_px,
+                                          double outlier_weight) {
+  auto x = c.bearings.select(2, 0) / c.bearings.select(2, 2);
+  auto y = c.bearings.select(2, 1) / c.bearings.select(2, 2);
+  x = x + torch::randn_like(x) * (noise_px / focal_px);
+  y = y + torch::randn_like(y) * (noise_px / focal_px);
+  const auto outlier = torch::rand(x.sizes(), x.options()) < outlier_fraction;
+  const auto angle = torch::rand_like(x) * (2 * M_PI);
+  const auto shift = (20.0 + torch::rand_like(x) * 40.0) / focal_px;
+  x = torch::where(outlier, x + shift * angle.cos(), x);
+  y = torch::where(outlier, y + shift * angle.sin(), y);
+  c.bearings = normalized(torch::stack({x, y, torch::ones_like(x)}, -1));
+  const auto factor = torch::where(outlier, torch::full_like(x, outlier_weight), torch::ones_like(x));
+  c.rotation_weights = c.rotation_weights * factor;
+  if (c.translation_weights.defined()) c.translation_weights = c.translation_weights * factor;
+  return outlier;
+}
+
+/// corrupt_observations on both directions, with outliers down-weighted to 0.01.
+inline void add_observation_noise(PnpProblem& problem, double noise_px, double outlier_fraction, double focal_px) {
+  corrupt_observations(problem.forward, noise_px, outlier_fraction, focal_px, 0.01);
+  corrupt_observations(problem.backward, noise_px, outlier_fraction, focal_px, 0.01);
+}
+
 inline torch::Tensor rotation_error_deg(const torch::Tensor& R_est, const torch::Tensor& R_true) {
   return rotation_angle(torch::bmm(R_est.transpose(1, 2), R_true)) * (180.0 / M_PI);
 }
@@ -88,4 +118,4 @@ inline torch::Tensor translation_error_m(const torch::Tensor& t_est, const torch
   return (t_est - t_true).norm(2, 1);
 }
 
-}  // namespace sfvo::test
+}  // namespace sfvo

@@ -1,0 +1,127 @@
+// sfvo_bench pnp: per-iteration time of the bidirectional PnP solver at the size SFVO solves
+// (480x640 at 1/8 is 60x80 correspondences per direction), next to OpenCV's PnP on the same data.
+#include <opencv2/calib3d.hpp>
+
+#include <cxxopts.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "sfvo/core/timer.h"
+#include "sfvo/core/torch_compat.h"
+#include "sfvo/solver/synthetic_problem.h"
+#include "tools/bench/benchmarks.h"
+
+namespace sfvo::bench {
+namespace {
+
+PnpProblem to_device(const PnpProblem& problem, torch::Device device, torch::Dtype dtype) {
+  PnpProblem out = problem;
+  for (auto* c : {&out.forward, &out.backward}) {
+    for (auto* t : {&c->points, &c->bearings, &c->rotation_weights, &c->translation_weights}) *t = t->to(device, dtype);
+  }
+  return out;
+}
+
+// Median seconds of `repeats` timed runs after `warmup` untimed ones.
+template <typename F>
+double median_seconds(F&& run, torch::Device device, int warmup, int repeats) {
+  for (int i = 0; i < warmup; ++i) run();
+  std::vector<double> times;
+  for (int i = 0; i < repeats; ++i) {
+    Stopwatch watch(device);
+    run();
+    times.push_back(watch.elapsed_s());
+  }
+  std::sort(times.begin(), times.end());
+  return times[times.size() / 2];
+}
+
+double opencv_seconds(const SyntheticProblem& data, int method, bool ransac, int repeats) {
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  const auto X = data.problem.forward.points[0].contiguous();
+  const auto b = data.problem.forward.bearings[0].contiguous();
+  const auto* x = X.data_ptr<double>();
+  const auto* u = b.data_ptr<double>();
+  for (int64_t i = 0; i < X.size(0); ++i) {
+    object.emplace_back(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+    image.emplace_back(500.0 * u[3 * i] / u[3 * i + 2], 500.0 * u[3 * i + 1] / u[3 * i + 2]);
+  }
+  const cv::Mat K = (cv::Mat_<double>(3, 3) << 500.0, 0, 0, 0, 500.0, 0, 0, 0, 1);
+  return median_seconds(
+      [&] {
+        cv::Mat rvec, tvec;
+        if (ransac) {
+          cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, 100, 2.0f, 0.99, cv::noArray(), method);
+        } else {
+          cv::solvePnP(object, image, K, cv::noArray(), rvec, tvec, false, method);
+        }
+      },
+      torch::kCPU, 1, repeats);
+}
+
+}  // namespace
+
+int run_pnp(int argc, char** argv) {
+  cxxopts::Options parser("sfvo_bench pnp", "Per-iteration time of the bidirectional PnP solver");
+  parser.add_options()("device", "cpu, cuda or all", cxxopts::value<std::string>()->default_value("all"))(
+      "iterations", "solver iterations per solve", cxxopts::value<int>()->default_value("20"))(
+      "repeats", "timed solves per configuration (median reported)", cxxopts::value<int>()->default_value("20"))(
+      "height", "feature map height (1/8 of the image)", cxxopts::value<int>()->default_value("60"))(
+      "width", "feature map width (1/8 of the image)", cxxopts::value<int>()->default_value("80"))("h,help", "usage");
+  const auto args = parser.parse(argc, argv);
+  if (args.count("help")) {
+    std::printf("%s\n", parser.help().c_str());
+    return 0;
+  }
+  const std::string device_flag = args["device"].as<std::string>();
+  const int iterations = args["iterations"].as<int>();
+  const int repeats = args["repeats"].as<int>();
+  const int64_t per_direction = int64_t{args["height"].as<int>()} * args["width"].as<int>();
+  std::vector<torch::Device> devices;
+  if (device_flag == "cpu" || device_flag == "all") devices.emplace_back(torch::kCPU);
+  if ((device_flag == "cuda" || device_flag == "all") && compat::cuda_available()) devices.emplace_back(torch::kCUDA);
+  if (device_flag == "cuda" && devices.empty()) {
+    std::fprintf(stderr, "sfvo_bench pnp: --device cuda, but no CUDA device is visible\n");
+    return 2;
+  }
+
+  std::printf("PnP solver, N = 2 x %lld correspondences (both directions), K = %d, LibTorch %s, %d CPU threads\n",
+              static_cast<long long>(per_direction), iterations, compat::torch_version().c_str(), torch::get_num_threads());
+  std::printf("%-6s %-8s %3s %14s %14s\n", "device", "dtype", "B", "ms / iteration", "ms / solve");
+  PnpOptions options;
+  options.iterations = iterations;
+  PnpSolver solver(options);
+  for (const auto& device : devices) {
+    for (auto dtype : {torch::kFloat32, torch::kFloat64}) {
+      for (int64_t batch : {1, 8}) {
+        torch::manual_seed(1);
+        SyntheticSpec spec;
+        spec.batch = batch;
+        spec.points = per_direction;
+        const auto problem = to_device(make_problem(spec).problem, device, dtype);
+        torch::NoGradGuard no_grad;
+        const double seconds = median_seconds([&] { solver->forward(problem); }, device, 3, repeats);
+        std::printf("%-6s %-8s %3lld %14.4f %14.3f\n", device.is_cuda() ? "cuda" : "cpu",
+                    dtype == torch::kFloat32 ? "float32" : "float64", static_cast<long long>(batch),
+                    1e3 * seconds / iterations, 1e3 * seconds);
+      }
+    }
+  }
+  torch::manual_seed(1);
+  SyntheticSpec spec;
+  spec.batch = 1;
+  spec.points = per_direction;
+  const auto data = make_problem(spec);
+  std::printf("OpenCV %s on the %lld forward correspondences (CPU, one problem):\n", CV_VERSION,
+              static_cast<long long>(per_direction));
+  std::printf("  solvePnP SQPNP          %10.3f ms / solve\n", 1e3 * opencv_seconds(data, cv::SOLVEPNP_SQPNP, false, 5));
+  std::printf("  solvePnP ITERATIVE      %10.3f ms / solve\n", 1e3 * opencv_seconds(data, cv::SOLVEPNP_ITERATIVE, false, 5));
+  std::printf("  solvePnPRansac (100 it) %10.3f ms / solve\n", 1e3 * opencv_seconds(data, cv::SOLVEPNP_EPNP, true, 5));
+  return 0;
+}
+
+}  // namespace sfvo::bench
