@@ -1,11 +1,13 @@
 # Shared build settings, carried by interface targets rather than global flags.
 
 find_package(Torch REQUIRED)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
-find_package(nlohmann_json 3 REQUIRED)
 find_package(cxxopts REQUIRED)
 find_package(Threads REQUIRED)
+if(NOT SFVO_SOLVER_ONLY)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
+  find_package(nlohmann_json 3 REQUIRED)
+endif()
 
 # C++17 and warnings for every sfvo target.
 add_library(sfvo_options INTERFACE)

@@ -2,8 +2,8 @@ find_package(Catch2 2 REQUIRED)
 include(Catch)
 
 # Shared test main and helpers; the fixtures folder is ../shared beside the checkout.
-get_filename_component(SFVO_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
-set(SFVO_SHARED_DIR "${SFVO_SHARED_DIR}" CACHE PATH "The shared fixtures folder")
+get_filename_component(_sfvo_default_shared "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+set(SFVO_SHARED_DIR "${_sfvo_default_shared}" CACHE PATH "The shared fixtures folder")
 sfvo_add_library(sfvo_test_main SOURCES main.cpp support.cpp DEPS Catch2::Catch2)
 target_compile_definitions(sfvo_test_main PUBLIC SFVO_SHARED_DIR="${SFVO_SHARED_DIR}")
 

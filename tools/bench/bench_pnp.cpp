@@ -1,6 +1,8 @@
 // sfvo_bench pnp: per-iteration time of the bidirectional PnP solver at the size SFVO solves
 // (480x640 at 1/8 is 60x80 correspondences per direction), next to OpenCV's PnP on the same data.
+#ifdef SFVO_HAVE_OPENCV
 #include <opencv2/calib3d.hpp>
+#endif
 
 #include <cxxopts.hpp>
 
@@ -39,6 +41,7 @@ double median_seconds(F&& run, torch::Device device, int warmup, int repeats) {
   return times[times.size() / 2];
 }
 
+#ifdef SFVO_HAVE_OPENCV
 double opencv_seconds(const SyntheticProblem& data, int method, bool ransac, int repeats) {
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
@@ -62,6 +65,8 @@ double opencv_seconds(const SyntheticProblem& data, int method, bool ransac, int
       },
       torch::kCPU, 1, repeats);
 }
+
+#endif
 
 }  // namespace
 
@@ -111,6 +116,7 @@ int run_pnp(int argc, char** argv) {
       }
     }
   }
+#ifdef SFVO_HAVE_OPENCV
   torch::manual_seed(1);
   SyntheticSpec spec;
   spec.batch = 1;
@@ -121,6 +127,7 @@ int run_pnp(int argc, char** argv) {
   std::printf("  solvePnP SQPNP          %10.3f ms / solve\n", 1e3 * opencv_seconds(data, cv::SOLVEPNP_SQPNP, false, 5));
   std::printf("  solvePnP ITERATIVE      %10.3f ms / solve\n", 1e3 * opencv_seconds(data, cv::SOLVEPNP_ITERATIVE, false, 5));
   std::printf("  solvePnPRansac (100 it) %10.3f ms / solve\n", 1e3 * opencv_seconds(data, cv::SOLVEPNP_EPNP, true, 5));
+#endif
   return 0;
 }
 
