@@ -14,10 +14,11 @@ include(cmake/SfvoTargets.cmake)
 
 add_subdirectory(sfvo/core)
 add_subdirectory(sfvo/geometry)
+add_subdirectory(sfvo/eval)
 # add_subdirectory(sfvo/solver)
 
 if(SFVO_BUILD_TOOLS)
-  # add_subdirectory(tools)
+  add_subdirectory(tools)  # eval branch only: the lead's tools/bench is not there yet
 endif()
 
 if(SFVO_BUILD_TESTS)
