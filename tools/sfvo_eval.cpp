@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -73,7 +74,8 @@ int main(int argc, char** argv) {
       // KITTI poses are camera frames (y down, z forward): their ground plane is x-z.
       plot.plane = gt_format == sfvo::eval::TrajectoryFormat::kKitti ? sfvo::eval::TopViewPlane::kXZ
                                                                       : sfvo::eval::TopViewPlane::kXY;
-      plot.title = est_path + " vs " + gt_path;
+      plot.title = std::filesystem::path(est_path).filename().string() + " against " +
+                   std::filesystem::path(gt_path).filename().string();
       sfvo::eval::write_evaluation_plot(args["plot"].as<std::string>(), result, plot);
     }
     return 0;

@@ -17,7 +17,7 @@ const cv::Scalar kWhite(255, 255, 255);
 const cv::Scalar kBlack(0, 0, 0);
 const cv::Scalar kGrid(225, 225, 225);
 const cv::Scalar kAxisText(60, 60, 60);
-const cv::Scalar kGroundTruth(40, 40, 40);
+const cv::Scalar kGroundTruth(150, 150, 150);
 const cv::Scalar kEstimate(200, 110, 20);  // BGR: a blue that stays distinct from black in print
 const cv::Scalar kError(30, 30, 210);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
@@ -125,7 +125,7 @@ Panel top_view_panel(cv::Rect area, const std::vector<cv::Point2d>& a, const std
 void write_evaluation_plot(const std::string& path, const EvaluationResult& result, const PlotOptions& options) {
   const int width = 2 * options.panel_width_px;
   cv::Mat image(options.height_px, width, CV_8UC3, kWhite);
-  const int top = 70, bottom = 80, left = 90, right = 30;
+  const int top = 100, bottom = 80, left = 90, right = 30;
 
   // Top view.
   const bool xz = options.plane == TopViewPlane::kXZ;
@@ -138,12 +138,13 @@ void write_evaluation_plot(const std::string& path, const EvaluationResult& resu
   const cv::Rect view_area(left, top, options.panel_width_px - left - right, options.height_px - top - bottom);
   const Panel view = top_view_panel(view_area, gt_points, est_points);
   draw_axes(image, view, "x [m]", xz ? "z [m]" : "y [m]");
-  draw_polyline(image, view, gt_points, kGroundTruth, 2);
-  draw_polyline(image, view, est_points, kEstimate, 2);
+  // Ground truth wide underneath, estimate thin on top: where they agree both stay visible.
+  draw_polyline(image, view, gt_points, kGroundTruth, 4);
+  draw_polyline(image, view, est_points, kEstimate, 1);
   if (!gt_points.empty()) cv::circle(image, view.map(gt_points[0].x, gt_points[0].y), 6, kBlack, 2, cv::LINE_AA);
   draw_legend(image, {view_area.x + 10, view_area.y + 10},
               {{"ground truth", kGroundTruth}, {"estimate (" + to_string(result.alignment) + " aligned)", kEstimate}});
-  put_text(image, "top view (o = start)", {view_area.x + view_area.width / 2, top - 40}, 0.7, kBlack, true);
+  put_text(image, "top view (o = start)", {view_area.x + view_area.width / 2, top - 45}, 0.7, kBlack, true);
 
   // ATE over the trajectory, against time where there is time, else the pose index.
   const bool timed = result.gt.has_timestamps();
@@ -165,9 +166,9 @@ void write_evaluation_plot(const std::string& path, const EvaluationResult& resu
   char rmse_text[64];
   std::snprintf(rmse_text, sizeof(rmse_text), "rmse %.3f m", rmse);
   draw_legend(image, {error_area.x + 10, error_area.y + 10}, {{"translation error", kError}, {rmse_text, kEstimate}});
-  put_text(image, "absolute trajectory error", {error_area.x + error_area.width / 2, top - 40}, 0.7, kBlack, true);
+  put_text(image, "absolute trajectory error", {error_area.x + error_area.width / 2, top - 45}, 0.7, kBlack, true);
 
-  if (!options.title.empty()) put_text(image, options.title, {width / 2, 24}, 0.65, kBlack, true);
+  if (!options.title.empty()) put_text(image, options.title, {width / 2, 28}, 0.65, kBlack, true);
 
   bool written = false;
   try {

@@ -1,4 +1,20 @@
 sfvo_add_test(test_eval
   SOURCES
+    test_trajectory_io.cpp
+    test_association.cpp
+    test_umeyama.cpp
+    test_rotation_angle.cpp
+    test_statistics.cpp
+    test_kitti_metrics.cpp
+    test_report.cpp
     test_evaluation_fixture.cpp
+    test_evaluation_mixed.cpp
+    test_sfvo_eval_binary.cpp
   DEPS sfvo::eval)
+# The program's own test runs it through the shell; without the tools it has nothing to run.
+if(TARGET sfvo_eval)
+  target_compile_definitions(test_eval PRIVATE SFVO_EVAL_BINARY="$<TARGET_FILE:sfvo_eval>")
+  add_dependencies(test_eval sfvo_eval)
+else()
+  target_compile_definitions(test_eval PRIVATE SFVO_EVAL_BINARY="")
+endif()
