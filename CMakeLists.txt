@@ -15,6 +15,7 @@ include(cmake/SfvoTargets.cmake)
 add_subdirectory(sfvo/core)
 add_subdirectory(sfvo/geometry)
 add_subdirectory(sfvo/eval)
+add_subdirectory(sfvo/loss)
 # add_subdirectory(sfvo/solver)
 
 if(SFVO_BUILD_TOOLS)

@@ -22,5 +22,6 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(eval)
+add_subdirectory(loss)
 # add_subdirectory(geometry)
 # add_subdirectory(solver)

@@ -1,0 +1,12 @@
+sfvo_add_library(sfvo_loss
+  SOURCES
+    loss_terms.cpp
+    masked_mean.cpp
+    ssim.cpp
+    warp.cpp
+    pose_loss.cpp
+    confidence_loss.cpp
+    correspondence_loss.cpp
+    sfvo_loss.cpp
+  DEPS sfvo::core)
+add_library(sfvo::loss ALIAS sfvo_loss)

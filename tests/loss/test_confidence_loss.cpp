@@ -1,0 +1,112 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "sfvo/loss/confidence_loss.h"
+
+using namespace sfvo::loss;
+
+namespace {
+
+const auto kF64 = torch::TensorOptions().dtype(torch::kFloat64);
+
+torch::Tensor rz90() { return torch::tensor({0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0}, kF64).view({1, 3, 3}); }
+
+torch::Tensor points(std::initializer_list<double> values) {
+  return torch::tensor(std::vector<double>(values), kF64).view({1, -1, 3});
+}
+
+bool finite(const torch::Tensor& t) { return torch::isfinite(t).all().item<bool>(); }
+
+}  // namespace
+
+TEST_CASE("the reference confidence loss of weights 0.1 and 0.2 is mean(0.05, 0) = 0.025", "[loss][confidence]") {
+  const torch::Tensor w = torch::tensor({0.1, 0.2}, kF64).view({1, 2});
+  CHECK(confidence_reference_loss(w, torch::ones_like(w)).item<double>() == Approx(0.025).epsilon(1e-12));
+  const torch::Tensor first_only = torch::tensor({1.0, 0.0}, kF64).view({1, 2});
+  CHECK(confidence_reference_loss(w, first_only).item<double>() == Approx(0.05).epsilon(1e-12));
+}
+
+TEST_CASE("the translation confidence loss weighs each implicit translation's error", "[loss][confidence]") {
+  // R_gt = 90 degrees about z, t_gt = (0, 0, 1). By hand, t_i = X_tgt,i - R_gt X_src,i:
+  //   (1,0,0) -> (0,1,0); X_tgt (0,1,1): t_1 = (0,0,1), error 0
+  //   (0,2,0) -> (-2,0,0); X_tgt (-2,0,3): t_2 = (0,0,3), error 2
+  //   (0,0,1) -> (0,0,1); X_tgt (1,0,2): t_3 = (1,0,1), error 1
+  // w = (1, 1, 2) -> wbar = (0.25, 0.25, 0.5): log(1 + 0.5 + 0.5) = log 2.
+  const torch::Tensor X_src = points({1, 0, 0, 0, 2, 0, 0, 0, 1});
+  const torch::Tensor X_tgt = points({0, 1, 1, -2, 0, 3, 1, 0, 2});
+  const torch::Tensor w = torch::tensor({1.0, 1.0, 2.0}, kF64).view({1, 3});
+  const torch::Tensor t_gt = torch::tensor({0.0, 0.0, 1.0}, kF64).view({1, 3});
+  const double loss = confidence_translation_loss(w, torch::ones_like(w), X_src, X_tgt, rz90(), t_gt).item<double>();
+  CHECK(loss == Approx(std::log(2.0)).epsilon(1e-7));
+  // Masking the third correspondence leaves wbar = (0.5, 0.5): log(1 + 1).
+  const torch::Tensor mask = torch::tensor({1.0, 1.0, 0.0}, kF64).view({1, 3});
+  CHECK(confidence_translation_loss(w, mask, X_src, X_tgt, rz90(), t_gt).item<double>() ==
+        Approx(std::log(2.0)).epsilon(1e-7));
+  const torch::Tensor w2 = torch::tensor({3.0, 1.0, 0.0}, kF64).view({1, 3});
+  CHECK(confidence_translation_loss(w2, mask, X_src, X_tgt, rz90(), t_gt).item<double>() ==
+        Approx(std::log(1.5)).epsilon(1e-7));
+}
+
+TEST_CASE("the rotation confidence loss weighs the angle by which R_gt misses each Wahba pair", "[loss][confidence]") {
+  // R_gt a: (1,0,0) -> (0,1,0) against c = (0,1,0): angle 0 (acos of the clamp 1 - 1e-7);
+  //         (1,0,0) -> (0,1,0) against c = (0,0,1): pi / 2;
+  //         (0,0,1) -> (0,0,1) against c = (1,0,1)/sqrt 2: pi / 4.
+  const double r = std::sqrt(0.5);
+  const torch::Tensor a = points({1, 0, 0, 1, 0, 0, 0, 0, 1});
+  const torch::Tensor c = points({0, 1, 0, 0, 0, 1, r, 0, r});
+  const torch::Tensor w = torch::tensor({2.0, 1.0, 1.0}, kF64).view({1, 3});
+  const double expected = 0.5 * std::acos(1 - 1e-7) + 0.25 * M_PI / 2 + 0.25 * M_PI / 4;
+  CHECK(confidence_rotation_loss(w, torch::ones_like(w), a, c, rz90()).item<double>() ==
+        Approx(expected).epsilon(1e-7));
+  CHECK(expected == Approx(0.5892).epsilon(1e-3));
+}
+
+TEST_CASE("confidence losses are finite with finite gradients for empty masks and all-zero weights",
+          "[loss][confidence]") {
+  torch::manual_seed(1);
+  const int64_t B = 2, N = 5;
+  const torch::Tensor X_src = torch::randn({B, N, 3}, kF64);
+  const torch::Tensor X_tgt = X_src.clone();  // every error exactly 0 at R = I, t = 0: the |.| kink
+  const torch::Tensor a = torch::nn::functional::normalize(torch::randn({B, N, 3}, kF64),
+                                                           torch::nn::functional::NormalizeFuncOptions().dim(2));
+  const torch::Tensor R = torch::eye(3, kF64).expand({B, 3, 3}).contiguous();
+  const torch::Tensor t = torch::zeros({B, 3}, kF64);
+  for (const bool empty_mask : {true, false}) {
+    const torch::Tensor w = (empty_mask ? torch::rand({B, N}, kF64) : torch::zeros({B, N}, kF64)).requires_grad_(true);
+    const torch::Tensor mask = empty_mask ? torch::zeros({B, N}, kF64) : torch::ones({B, N}, kF64);
+    const torch::Tensor X = X_src.clone().requires_grad_(true);
+    const torch::Tensor a_grad = a.clone().requires_grad_(true);
+    const torch::Tensor total = confidence_reference_loss(w, mask) +
+                                confidence_translation_loss(w, mask, X, X_tgt, R, t) +
+                                confidence_rotation_loss(w, mask, a_grad, a, R);  // c = R a: angle 0
+    total.backward();
+    CHECK(finite(total));
+    CHECK(finite(w.grad()));
+    CHECK(finite(X.grad()));
+    CHECK(finite(a_grad.grad()));
+  }
+}
+
+TEST_CASE("confidence_loss sums both directions' four terms", "[loss][confidence]") {
+  ConfidenceDirection d;
+  d.w_translation = torch::tensor({0.1, 0.2}, kF64).view({1, 2});
+  d.w_rotation = torch::tensor({0.0, 1.0}, kF64).view({1, 2});
+  d.mask = torch::ones({1, 2}, kF64);
+  d.X_src = points({1, 0, 0, 0, 2, 0});
+  d.X_tgt = points({0, 1, 1, -2, 0, 3});
+  d.a = points({1, 0, 0, 1, 0, 0});
+  d.c = points({0, 0, 1, 0, 0, 1});
+  d.R_gt = rz90();
+  d.t_gt = torch::tensor({0.0, 0.0, 1.0}, kF64).view({1, 3});
+  const LossTerms terms = confidence_loss(d, d);
+  REQUIRE(terms.terms.size() == 8);
+  CHECK(terms.term("fwd/ref_t").item<double>() == Approx(0.025));
+  CHECK(terms.term("bwd/ref_r").item<double>() == Approx(0.075));         // mean(0.15, 0)
+  CHECK(terms.term("fwd/trans").item<double>() == Approx(std::log1p(2.0 * 2.0 / 3.0)).epsilon(1e-7));  // wbar (1/3, 2/3)
+  CHECK(terms.term("bwd/rot").item<double>() == Approx(M_PI / 2).epsilon(1e-7));
+  double sum = 0.0;
+  for (const auto& term : terms.terms) sum += term.second.item<double>();
+  CHECK(terms.total.item<double>() == Approx(sum).epsilon(1e-14));
+  CHECK_THROWS_AS(terms.term("nope"), c10::Error);
+}
