@@ -52,6 +52,14 @@ TEST_CASE("rotation angle has finite gradients at exactly 0 and pi", "[loss][pos
     CHECK(torch::isfinite(angle).all().item<bool>());
     CHECK(torch::isfinite(R_pred.grad()).all().item<bool>());
   }
+  // float32, as training runs: the same holds.
+  for (const torch::Tensor& R : {torch::eye(3, kF64), rotation(M_PI, {0, 1, 0})}) {
+    const torch::Tensor R_pred = R.to(torch::kFloat32).unsqueeze(0).requires_grad_(true);
+    const torch::Tensor angle = rotation_angle(R_pred, torch::eye(3).unsqueeze(0));
+    angle.sum().backward();
+    CHECK(torch::isfinite(angle).all().item<bool>());
+    CHECK(torch::isfinite(R_pred.grad()).all().item<bool>());
+  }
   const torch::Tensor at_pi = rotation_angle(rotation(M_PI, {1, 1, 1}).unsqueeze(0), torch::eye(3, kF64).unsqueeze(0));
   CHECK(at_pi.item<double>() == Approx(M_PI).epsilon(1e-7));
 }
