@@ -34,6 +34,11 @@ double nice_step(double range, int target) {
 
 std::string tick_label(double value, double step) {
   char buffer[32];
+  // Fixed decimals read best for metres; errors of a near-perfect estimate need exponents.
+  if (step < 1e-3 || std::abs(value) >= 1e6) {
+    std::snprintf(buffer, sizeof(buffer), "%.3g", std::abs(value) < 1e-3 * step ? 0.0 : value);
+    return buffer;
+  }
   const int decimals = step >= 1.0 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
   std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, std::abs(value) < 1e-12 ? 0.0 : value);
   return buffer;
@@ -164,7 +169,7 @@ void write_evaluation_plot(const std::string& path, const EvaluationResult& resu
   cv::line(image, errors.map(errors.x_min, rmse), errors.map(errors.x_max, rmse), kEstimate, 1, cv::LINE_AA);
   draw_polyline(image, errors, error_points, kError, 1);
   char rmse_text[64];
-  std::snprintf(rmse_text, sizeof(rmse_text), "rmse %.3f m", rmse);
+  std::snprintf(rmse_text, sizeof(rmse_text), "rmse %.4g m", rmse);
   draw_legend(image, {error_area.x + 10, error_area.y + 10}, {{"translation error", kError}, {rmse_text, kEstimate}});
   put_text(image, "absolute trajectory error", {error_area.x + error_area.width / 2, top - 45}, 0.7, kBlack, true);
 
