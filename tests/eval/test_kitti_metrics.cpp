@@ -39,3 +39,24 @@ TEST_CASE("the KITTI metric is undefined for a path shorter than 100 m", "[eval]
   CHECK_FALSE(sfvo::eval::kitti_odometry_errors(straight(100, 1.0), straight(100, 1.0)).has_value());
   CHECK(sfvo::eval::kitti_odometry_errors(straight(102, 1.0), straight(102, 1.0)).has_value());
 }
+
+TEST_CASE("the KITTI rotational error of a steady heading drift is the drift per metre", "[eval][kitti]") {
+  const std::size_t poses = 1001;
+  const Trajectory gt = straight(poses, 1.0);
+  Trajectory est = gt;
+  const double drift_rad_per_m = 1e-4;
+  for (std::size_t i = 0; i < poses; ++i) {
+    est.T_w_c[i].linear() =
+        Eigen::AngleAxisd(drift_rad_per_m * static_cast<double>(i), Eigen::Vector3d::UnitY()).toRotationMatrix();
+  }
+  const auto errors = sfvo::eval::kitti_odometry_errors(gt, est);
+  REQUIRE(errors.has_value());
+  // A segment of length L spans L + 1 poses of 1 m: its heading error is drift (L + 1).
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (std::size_t a = 0; a < poses; a += 10)
+    for (double L = 100; L <= 800; L += 100)
+      if (static_cast<double>(a) + L + 1.0 <= 1000.0) sum += drift_rad_per_m * (L + 1.0) / L, ++count;
+  const double expected_deg_per_100m = 100.0 * (180.0 / M_PI) * sum / static_cast<double>(count);
+  CHECK(errors->r_err_deg_per_100m == Approx(expected_deg_per_100m).epsilon(1e-7));
+}

@@ -67,6 +67,22 @@ TEST_CASE("the correct flow and disparity make the correspondence loss vanish on
   CHECK(correspondence_loss(in).term("flow_fwd").item<double>() > 0.05);
 }
 
+TEST_CASE("at image resolution a half-resolution flow is upsampled and scaled to image pixels", "[loss][corr]") {
+  torch::manual_seed(4);
+  const int64_t H = 12, W = 16;
+  const torch::Tensor texture = torch::rand({1, 3, H, W + 2}, kF64);
+  using torch::indexing::Slice;
+  CorrespondenceInputs in = constant_frames(H, W, H / 2, W / 2);
+  in.left_t = texture.index({Slice(), Slice(), Slice(), Slice(2, 2 + W)});
+  in.left_t1 = texture.index({Slice(), Slice(), Slice(), Slice(0, W)});
+  in.flow_forward.select(1, 0).fill_(1.0);  // 1 px at half resolution = 2 px in the images
+  CorrespondenceLossOptions options;
+  options.resolution = CorrespondenceResolution::kImage;
+  CHECK(correspondence_loss(in, options).term("flow_fwd").item<double>() == Approx(0.0).margin(1e-12));
+  in.flow_forward.select(1, 0).fill_(2.0);  // read as image pixels, this would be the right value
+  CHECK(correspondence_loss(in, options).term("flow_fwd").item<double>() > 0.05);
+}
+
 TEST_CASE("a flow that sends every pixel outside gives 0 loss and a finite gradient", "[loss][corr]") {
   CorrespondenceInputs in = constant_frames(8, 8, 8, 8);
   in.flow_forward = torch::full({1, 2, 8, 8}, 100.0, kF64).requires_grad_(true);
