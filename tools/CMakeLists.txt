@@ -1,3 +1,6 @@
 add_subdirectory(bench)
 
 sfvo_add_executable(sfvo_pnp_demo SOURCES sfvo_pnp_demo.cpp DEPS sfvo::solver cxxopts::cxxopts)
+if(NOT SFVO_SOLVER_ONLY)
+  sfvo_add_executable(sfvo_eval SOURCES sfvo_eval.cpp DEPS sfvo::eval cxxopts::cxxopts)
+endif()
