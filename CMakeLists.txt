@@ -14,6 +14,7 @@ include(cmake/SfvoTargets.cmake)
 
 add_subdirectory(sfvo/core)
 add_subdirectory(sfvo/geometry)
+add_subdirectory(sfvo/dataset)
 # add_subdirectory(sfvo/solver)
 
 if(SFVO_BUILD_TOOLS)

@@ -6,6 +6,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(cxxopts REQUIRED)
 find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 # C++17 and warnings for every sfvo target.
 add_library(sfvo_options INTERFACE)

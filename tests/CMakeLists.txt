@@ -21,5 +21,6 @@ function(sfvo_add_test name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(dataset)
 # add_subdirectory(geometry)
 # add_subdirectory(solver)

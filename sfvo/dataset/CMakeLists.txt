@@ -1,0 +1,16 @@
+
+sfvo_add_library(sfvo_dataset
+  SOURCES
+    gt_codecs.cpp
+    image_io.cpp
+    kitti.cpp
+    text_parsing.cpp
+    synthetic/texture.cpp
+    synthetic/scene.cpp
+    synthetic/trajectory.cpp
+    synthetic/renderer.cpp
+    synthetic/kitti_writer.cpp
+    synthetic/synth_options.cpp
+  DEPS sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(sfvo_dataset PRIVATE SFVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_library(sfvo::dataset ALIAS sfvo_dataset)
