@@ -1,6 +1,7 @@
 #include "sfvo/dataset/synthetic/synth_options.h"
 
 
+#include "sfvo/dataset/synthetic/euroc_writer.h"
 #include "sfvo/dataset/synthetic/kitti_writer.h"
 
 #include <stdexcept>
@@ -37,8 +38,7 @@ void SynthOptions::validate() const {
 SynthResult generate_sequence(const SynthOptions& options) {
   const SynthOptions resolved = options.resolved();
   resolved.validate();
-  if (resolved.layout == "euroc") throw std::invalid_argument("SynthOptions: layout euroc is not implemented yet");
-  return write_kitti_sequence(resolved);
+  return resolved.layout == "euroc" ? write_euroc_sequence(resolved) : write_kitti_sequence(resolved);
 }
 
 }  // namespace sfvo::dataset::synthetic

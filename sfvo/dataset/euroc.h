@@ -1,0 +1,69 @@
+#pragma once
+
+#include "sfvo/dataset/ground_truth.h"
+#include "sfvo/dataset/rectification.h"
+#include "sfvo/dataset/stereo_sequence.h"
+
+#include <Eigen/Geometry>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace sfvo::dataset {
+
+/// A camera's sensor.yaml of the EuRoC MAV (ASL) format. Frames: T_BS maps sensor (camera) points
+/// into the body (IMU) frame.
+struct EurocCameraInfo {
+  RawCameraModel model;
+  Eigen::Isometry3d T_BS = Eigen::Isometry3d::Identity();
+  double rate_hz = 0.0;
+};
+
+/// Parses sensor.yaml with yaml-cpp (the OpenCV-style "%YAML:1.0" first line is accepted). Throws
+/// InputError "path:line: expected ..., got ..." naming the key for a missing key, a wrong count,
+/// a non-number or NaN, an unsupported camera or distortion model, or a T_BS that is not rigid.
+EurocCameraInfo read_euroc_sensor_yaml(const std::string& path);
+
+/// One line of cam*/data.csv.
+struct EurocImage {
+  int64_t timestamp_ns = 0;
+  std::string path;
+};
+
+/// Parses cam*/data.csv ("#timestamp [ns],filename"); paths are resolved under the data/ folder
+/// beside it. Throws InputError naming file and line for bad lines, timestamps that do not increase,
+/// or a listed image that does not exist.
+std::vector<EurocImage> read_euroc_image_list(const std::string& path);
+
+/// An EuRoC MAV sequence root/SS/mav0 (cam0, cam1, state_groundtruth_estimate0), rectified with
+/// OpenCV once per sequence. Frames: T_w_c(i) is the rectified left camera in the ground-truth world,
+/// T_w_b(t) · T_BS(cam0) · T_cam0_rect, with the body pose interpolated (slerp) at the image time;
+/// frames outside ground-truth coverage have none (they are run but not evaluated).
+class EurocSequence : public StereoSequence {
+ public:
+  EurocSequence(const std::string& root, const std::string& sequence);
+
+  std::string name() const override { return "euroc/" + sequence_; }
+  size_t size() const override { return left_.size(); }
+  StereoFrame frame(size_t i) const override;
+  StereoCamera camera() const override { return rectifier_->camera(); }
+  cv::Size image_size() const override { return size_; }
+  int64_t timestamp_ns(size_t i) const override { return left_.at(i).timestamp_ns; }
+  bool has_ground_truth(size_t i) const override { return i < T_w_c_.size() && T_w_c_[i].has_value(); }
+  Eigen::Isometry3d T_w_c(size_t i) const override;
+
+  const StereoRectifier& rectifier() const { return *rectifier_; }
+  const EurocCameraInfo& cam0() const { return cam0_; }
+  const EurocCameraInfo& cam1() const { return cam1_; }
+
+ private:
+  std::string sequence_;
+  EurocCameraInfo cam0_, cam1_;
+  std::unique_ptr<StereoRectifier> rectifier_;
+  cv::Size size_;
+  std::vector<EurocImage> left_, right_;
+  std::vector<std::optional<Eigen::Isometry3d>> T_w_c_;
+};
+
+}  // namespace sfvo::dataset
