@@ -15,6 +15,23 @@ void distort(const std::array<double, 4>& k, double x, double y, double* xd, dou
   *yd = y * radial + k[2] * (r2 + 2.0 * y * y) + 2.0 * k[3] * x * y;
 }
 
+// Largest angle between the optical axis and a ray through the image border (sampled along the
+// border, which also covers distortion), plus a small margin.
+double half_field_of_view(const CameraModel& camera) {
+  double widest = 0.0;
+  const int steps = 16;
+  for (int k = 0; k <= steps; ++k) {
+    const double u = -0.5 + (camera.width) * k / static_cast<double>(steps);
+    const double v = -0.5 + (camera.height) * k / static_cast<double>(steps);
+    for (const auto& [x, y] : {std::pair{u, -0.5}, std::pair{u, camera.height - 0.5}, std::pair{-0.5, v},
+                               std::pair{camera.width - 0.5, v}}) {
+      const Eigen::Vector3d r = camera.ray(x, y);
+      widest = std::max(widest, std::acos(r.z() / r.norm()));
+    }
+  }
+  return widest + 0.02;
+}
+
 }  // namespace
 
 void parallel_rows(int rows, int threads, const std::function<void(int)>& body) {
@@ -78,13 +95,15 @@ RenderedView render_view(const Scene& scene, const CameraModel& camera, const Ei
   view.hits.resize(static_cast<size_t>(W) * static_cast<size_t>(H));
   const Eigen::Matrix3d R = T_w_c.linear();
   const Eigen::Vector3d origin = T_w_c.translation();
-  const auto candidates = scene.visible_candidates(origin, R.col(2), time_s, options.max_range_m);
+  const auto candidates =
+      scene.visible_candidates(origin, R.col(2), time_s, options.max_range_m, half_field_of_view(camera));
+  const RayCaster caster(scene, origin, time_s, candidates);
   const double pixel_angle = 1.0 / camera.fx;
   std::vector<cv::Vec3f> colour(view.hits.size());
 
   auto shade_ray = [&](double u, double v, Hit* hit_out) {
     const Eigen::Vector3d d = R * camera.ray(u, v);
-    const Hit hit = scene.cast(origin, d, time_s, candidates);
+    const Hit hit = caster.cast(d);
     if (hit_out) *hit_out = hit;
     return hit.valid() ? scene.shade(hit, d, pixel_angle) : cv::Vec3f(0.5f, 0.5f, 0.5f);
   };
@@ -136,8 +155,9 @@ void ground_truth_flow(const Scene& scene, const CameraModel& camera, const Rend
   *flow = cv::Mat(H, W, CV_32FC2, cv::Scalar(0, 0));
   *valid = cv::Mat(H, W, CV_8UC1, cv::Scalar(0));
   const Eigen::Isometry3d T_c_w_to = T_w_c_to.inverse();
-  const auto candidates =
-      scene.visible_candidates(T_w_c_to.translation(), T_w_c_to.linear().col(2), time_to_s, options.max_range_m);
+  const auto candidates = scene.visible_candidates(T_w_c_to.translation(), T_w_c_to.linear().col(2), time_to_s,
+                                                   options.max_range_m, half_field_of_view(camera));
+  const RayCaster caster(scene, T_w_c_to.translation(), time_to_s, candidates);
   // Shape poses at the target time, once per shape rather than once per pixel.
   std::vector<Eigen::Isometry3d> T_w_o_to;
   for (const auto& s : scene.shapes()) T_w_o_to.push_back(s.pose_at(time_to_s));
@@ -152,7 +172,7 @@ void ground_truth_flow(const Scene& scene, const CameraModel& camera, const Rend
       if (u < -0.5 || v < -0.5 || u >= W - 0.5 || v >= H - 0.5) continue;
       // Occlusion: the first surface on the ray from the other camera must be this point.
       const Eigen::Vector3d d = T_w_c_to.linear() * (X_c / X_c.z());
-      const Hit seen = scene.cast(T_w_c_to.translation(), d, time_to_s, candidates);
+      const Hit seen = caster.cast(d);
       if (seen.valid() && std::abs(seen.t - X_c.z()) <= 1e-4 * X_c.z()) valid->at<uint8_t>(y, x) = 1;
     }
   });

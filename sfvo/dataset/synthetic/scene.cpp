@@ -81,7 +81,7 @@ int Scene::add(const Shape& shape) {
 }
 
 std::vector<int> Scene::visible_candidates(const Eigen::Vector3d& origin_w, const Eigen::Vector3d& forward_w,
-                                           double time_s, double max_range_m) const {
+                                           double time_s, double max_range_m, double half_fov_rad) const {
   std::vector<int> out;
   const Eigen::Vector3d f = forward_w.normalized();
   for (size_t i = 0; i < shapes_.size(); ++i) {
@@ -92,8 +92,15 @@ std::vector<int> Scene::visible_candidates(const Eigen::Vector3d& origin_w, cons
       continue;
     }
     const Eigen::Vector3d c = s.pose_at(time_s).translation() - origin_w;
-    if (c.norm() - r > max_range_m) continue;
+    const double dist = c.norm();
+    if (dist - r > max_range_m) continue;
     if (c.dot(f) < -r) continue;
+    // Outside the view cone: the angle to the centre exceeds the half field of view plus the
+    // sphere's angular radius.
+    if (dist > r && half_fov_rad < 1.5) {
+      const double angle = std::acos(std::clamp(c.dot(f) / dist, -1.0, 1.0));
+      if (angle - std::asin(r / dist) > half_fov_rad) continue;
+    }
     out.push_back(static_cast<int>(i));
   }
   return out;
@@ -101,13 +108,26 @@ std::vector<int> Scene::visible_candidates(const Eigen::Vector3d& origin_w, cons
 
 Hit Scene::cast(const Eigen::Vector3d& origin_w, const Eigen::Vector3d& direction_w, double time_s,
                 const std::vector<int>& candidates) const {
-  Hit best;
+  return RayCaster(*this, origin_w, time_s, candidates).cast(direction_w);
+}
+
+RayCaster::RayCaster(const Scene& scene, const Eigen::Vector3d& origin_w, double time_s, const std::vector<int>& candidates) {
   for (const int index : candidates) {
-    const Shape& s = shapes_[static_cast<size_t>(index)];
+    const Shape& s = scene.shapes()[static_cast<size_t>(index)];
     const Eigen::Isometry3d T_w_o = s.pose_at(time_s);
     const Eigen::Matrix3d R_o_w = T_w_o.linear().transpose();
-    const Eigen::Vector3d o = R_o_w * (origin_w - T_w_o.translation());
-    const Eigen::Vector3d d = R_o_w * direction_w;
+    shapes_.push_back({index, &s, R_o_w, R_o_w * (origin_w - T_w_o.translation())});
+  }
+}
+
+Hit RayCaster::cast(const Eigen::Vector3d& direction_w) const {
+  Hit best;
+  const Prepared* best_shape = nullptr;
+  Eigen::Vector3d best_normal_o, best_d;
+  for (const Prepared& p : shapes_) {
+    const Shape& s = *p.shape;
+    const Eigen::Vector3d& o = p.origin_o;
+    const Eigen::Vector3d d = p.R_o_w * direction_w;
     double t = 0.0;
     Eigen::Vector3d normal_o;
     switch (s.kind) {
@@ -139,28 +159,34 @@ Hit Scene::cast(const Eigen::Vector3d& origin_w, const Eigen::Vector3d& directio
       }
     }
     best.t = t;
-    best.shape = index;
-    best.point_o = o + t * d;
-    Eigen::Vector3d n = T_w_o.linear() * normal_o;
-    if (n.dot(direction_w) > 0.0) n = -n;
-    best.normal_w = n;
-    const Eigen::Vector3d& p = best.point_o;
-    switch (s.kind) {
-      case Shape::Kind::kPlane: best.uv_m = Eigen::Vector2d(p.x(), p.z()); break;
-      case Shape::Kind::kBox: {
-        int axis = 0;
-        normal_o.cwiseAbs().maxCoeff(&axis);
-        const int a0 = axis == 0 ? 2 : 0;
-        const int a1 = axis == 1 ? 2 : 1;
-        // Offset by the half extents so each face starts at a texture corner, and shift faces apart.
-        best.uv_m = Eigen::Vector2d(p[a0] + s.half_extents_m[a0] + 7.0 * axis, p[a1] + s.half_extents_m[a1]);
-        break;
-      }
-      case Shape::Kind::kSphere: {
-        const double r = s.half_extents_m.x();
-        best.uv_m = Eigen::Vector2d(r * std::atan2(p.z(), p.x()), r * std::acos(std::clamp(p.y() / r, -1.0, 1.0)));
-        break;
-      }
+    best_shape = &p;
+    best_normal_o = normal_o;
+    best_d = d;
+  }
+  if (!best_shape) return best;
+  // Surface attributes only for the winner.
+  const Shape& s = *best_shape->shape;
+  best.shape = best_shape->index;
+  best.point_o = best_shape->origin_o + best.t * best_d;
+  Eigen::Vector3d n = best_shape->R_o_w.transpose() * best_normal_o;
+  if (n.dot(direction_w) > 0.0) n = -n;
+  best.normal_w = n;
+  const Eigen::Vector3d& p = best.point_o;
+  switch (s.kind) {
+    case Shape::Kind::kPlane: best.uv_m = Eigen::Vector2d(p.x(), p.z()); break;
+    case Shape::Kind::kBox: {
+      int axis = 0;
+      best_normal_o.cwiseAbs().maxCoeff(&axis);
+      const int a0 = axis == 0 ? 2 : 0;
+      const int a1 = axis == 1 ? 2 : 1;
+      // Offset by the half extents so each face starts at a texture corner, and shift faces apart.
+      best.uv_m = Eigen::Vector2d(p[a0] + s.half_extents_m[a0] + 7.0 * axis, p[a1] + s.half_extents_m[a1]);
+      break;
+    }
+    case Shape::Kind::kSphere: {
+      const double r = s.half_extents_m.x();
+      best.uv_m = Eigen::Vector2d(r * std::atan2(p.z(), p.x()), r * std::acos(std::clamp(p.y() / r, -1.0, 1.0)));
+      break;
     }
   }
   return best;

@@ -71,9 +71,10 @@ class Scene {
   Lighting lighting;
 
   /// Indices of the shapes a camera at `origin_w` looking along `forward_w` can see within
-  /// `max_range_m` at `time_s` (a conservative cull: planes and inside boxes always pass).
+  /// `max_range_m` at `time_s` within a view cone of half angle `half_fov_rad` around forward
+  /// (a conservative cull: planes and inside boxes always pass; >= 1.5 rad disables the cone).
   std::vector<int> visible_candidates(const Eigen::Vector3d& origin_w, const Eigen::Vector3d& forward_w,
-                                      double time_s, double max_range_m) const;
+                                      double time_s, double max_range_m, double half_fov_rad = 4.0) const;
 
   /// First hit of the ray origin + t·direction (t > 1e-6) among `candidates` at `time_s`.
   Hit cast(const Eigen::Vector3d& origin_w, const Eigen::Vector3d& direction_w, double time_s,
@@ -85,6 +86,24 @@ class Scene {
  private:
   std::vector<Shape> shapes_;
   std::shared_ptr<const TextureBank> textures_;
+};
+
+/// Casts many rays from one origin at one time: the shapes' poses and the origin in each shape's
+/// frame are computed once, which is what makes per-pixel casting cheap.
+class RayCaster {
+ public:
+  RayCaster(const Scene& scene, const Eigen::Vector3d& origin_w, double time_s, const std::vector<int>& candidates);
+  /// First hit of origin + t·direction (t > 1e-6).
+  Hit cast(const Eigen::Vector3d& direction_w) const;
+
+ private:
+  struct Prepared {
+    int index;
+    const Shape* shape;
+    Eigen::Matrix3d R_o_w;
+    Eigen::Vector3d origin_o;
+  };
+  std::vector<Prepared> shapes_;
 };
 
 /// What to build around a trajectory.
