@@ -7,6 +7,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libopencv-dev libeigen3-dev libyaml-cpp-dev
   libcxxopts-dev nlohmann-json3-dev catch2
+  opencv-doc
 )
 missing=()
 for p in "${packages[@]}"; do
