@@ -7,6 +7,7 @@ if(NOT SFVO_SOLVER_ONLY)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
   find_package(nlohmann_json 3 REQUIRED)
+  find_package(yaml-cpp REQUIRED)
 endif()
 
 # C++17 and warnings for every sfvo target.
