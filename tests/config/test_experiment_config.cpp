@@ -1,0 +1,118 @@
+#include <catch2/catch.hpp>
+
+#include <fstream>
+
+#include "sfvo/config/experiment_config.h"
+#include "sfvo/core/error.h"
+#include "tests/support.h"
+
+using namespace sfvo::config;
+using Catch::Matchers::Contains;
+using Catch::Matchers::Equals;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+std::string write_config(const std::string& text) {
+  const std::string path = sfvo::test::make_temp_dir("config") + "/x.json";
+  std::ofstream(path) << text;
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("an empty config resolves to every default", "[config][experiment]") {
+  const ExperimentConfig config = parse_experiment_config(Json::parse("{}"), "e.json");
+  CHECK(config.training.lr == 1e-4);
+  CHECK(config.solver.iterations == 20);
+  const Json resolved = to_json(config);
+  CHECK(resolved["training"]["scheduler"]["type"] == "constant");
+  CHECK(resolved["solver"]["mode"] == "decoupled");
+}
+
+TEST_CASE("an unknown top-level section is named with the registered sections", "[config][experiment]") {
+  CHECK_THROWS_WITH(parse_experiment_config(Json::parse(R"({"trainig": {}})"), "c.json"),
+                    Equals("c.json: trainig: unknown key; allowed keys: training, solver"));
+}
+
+TEST_CASE("an unknown nested key is named by its full path", "[config][experiment]") {
+  CHECK_THROWS_WITH(parse_experiment_config(Json::parse(R"({"training": {"scheduler": {"kind": "cosine"}}})"), "c.json"),
+                    StartsWith("c.json: training.scheduler.kind: unknown key; allowed keys in training.scheduler: type,"));
+}
+
+TEST_CASE("the resolved config reads back to the same resolved config", "[config][experiment]") {
+  ExperimentConfig config;
+  config.training.lr = 3e-4;
+  config.training.mixed_precision = sfvo::training::MixedPrecision::kBf16;
+  config.training.scheduler.type = sfvo::training::SchedulerType::kCosine;
+  config.training.init.from = sfvo::training::InitFrom::kSfvo;
+  config.training.init.checkpoint = "runs/a/checkpoint.pt";
+  config.solver.mode = sfvo::PnpMode::kCoupled;
+  const std::string path = sfvo::test::make_temp_dir("config") + "/resolved.json";
+  write_resolved_config(path, config);
+  const ExperimentConfig back = load_experiment_config(path);
+  CHECK(to_json(back) == to_json(config));
+  CHECK(back.training.mixed_precision == sfvo::training::MixedPrecision::kBf16);
+  CHECK(back.solver.mode == sfvo::PnpMode::kCoupled);
+}
+
+TEST_CASE("validation reports every problem of every section at once", "[config][experiment]") {
+  const std::string path = write_config(R"({"training": {"lr": -1, "epochs": 0}, "solver": {"iterations": 0}})");
+  CHECK_THROWS_WITH(load_experiment_config(path),
+                    Equals(path + ": training.epochs = 0 violates > 0; training.lr = -1 violates > 0; "
+                                  "training.scheduler.min_lr = 0 violates 0 <= x <= lr; solver.iterations = 0 violates > 0"));
+}
+
+TEST_CASE("an init source without its path is a validation problem", "[config][experiment]") {
+  const std::string path = write_config(R"({"training": {"init": {"from": "unimatch", "unimatch_flow": "f.pth"}}})");
+  CHECK_THROWS_WITH(load_experiment_config(path),
+                    Contains("training.init.unimatch_stereo = \"\" violates non-empty when init.from = \"unimatch\""));
+}
+
+TEST_CASE("a JSON syntax error names the file and the line", "[config][experiment]") {
+  const std::string path = write_config("{\n  \"training\": {\n    \"lr\": 1e-4,,\n  }\n}\n");
+  CHECK_THROWS_WITH(load_experiment_config(path), StartsWith(path + ":3: invalid JSON"));
+}
+
+TEST_CASE("--set overrides take the type of the key they replace", "[config][experiment][override]") {
+  const std::string path = write_config(R"({"training": {"epochs": 3}})");
+  const ExperimentConfig config = load_experiment_config(
+      path, {"training.lr=3e-4", "training.epochs=7", "training.scheduler.type=cosine", "solver.record_history=true",
+             "training.grad_clip_norm=2"});
+  CHECK(config.training.lr == Approx(3e-4));
+  CHECK(config.training.epochs == 7);
+  CHECK(config.training.scheduler.type == sfvo::training::SchedulerType::kCosine);
+  CHECK(config.solver.record_history);
+  CHECK(config.training.grad_clip_norm == 2.0);
+}
+
+TEST_CASE("--set of a key missing from the file overrides its default", "[config][experiment][override]") {
+  const std::string path = write_config("{}");
+  CHECK(load_experiment_config(path, {"solver.iterations=5"}).solver.iterations == 5);
+}
+
+TEST_CASE("--set of an unknown path names it with the allowed keys", "[config][experiment][override]") {
+  const std::string path = write_config("{}");
+  CHECK_THROWS_WITH(load_experiment_config(path, {"training.lrr=1"}),
+                    StartsWith("--set training.lrr=1: training.lrr: unknown key; allowed keys in training: epochs, batch_size, lr,"));
+  CHECK_THROWS_WITH(load_experiment_config(path, {"training.lr.x=1"}), Contains("training.lr.x: unknown key"));
+}
+
+TEST_CASE("--set with a value of the wrong type names the key and the expected type", "[config][experiment][override]") {
+  const std::string path = write_config("{}");
+  CHECK_THROWS_WITH(load_experiment_config(path, {"training.epochs=x"}),
+                    Equals("--set training.epochs=x: training.epochs: expected number, got \"x\""));
+  CHECK_THROWS_WITH(load_experiment_config(path, {"training.epochs=2.5"}),
+                    Equals("--set training.epochs=2.5: training.epochs: expected an integer, got 2.5"));
+  CHECK_THROWS_WITH(load_experiment_config(path, {"solver.record_history=1"}),
+                    Equals("--set solver.record_history=1: solver.record_history: expected true or false, got 1"));
+  CHECK_THROWS_WITH(load_experiment_config(path, {"training.lr"}), Contains("expected key=value"));
+}
+
+TEST_CASE("an overridden value is validated like one from the file", "[config][experiment][override]") {
+  const std::string path = write_config("{}");
+  CHECK_THROWS_WITH(load_experiment_config(path, {"training.batch_size=0"}),
+                    Equals(path + ": training.batch_size = 0 violates > 0"));
+  CHECK_THROWS_WITH(load_experiment_config(path, {"training.freeze=everything"}),
+                    Contains("training.freeze: expected \"none\" | \"backbone\" | \"head\", got \"everything\""));
+}
