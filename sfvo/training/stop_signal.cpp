@@ -1,0 +1,48 @@
+#include "sfvo/training/stop_signal.h"
+
+#include <atomic>
+#include <csignal>
+
+namespace sfvo::training {
+namespace {
+
+// Lock-free atomics are async-signal-safe; the handler does nothing else.
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_stop_signal(int signal) {
+  if (g_stop.load()) {
+    std::signal(signal, SIG_DFL);
+    std::raise(signal);
+    return;
+  }
+  g_stop.store(true);
+}
+
+}  // namespace
+
+bool stop_requested() { return g_stop.load(); }
+void request_stop() { g_stop.store(true); }
+void clear_stop_request() { g_stop.store(false); }
+
+struct ScopedStopSignals::Saved {
+  struct sigaction int_action;
+  struct sigaction term_action;
+};
+
+ScopedStopSignals::ScopedStopSignals() : saved_(new Saved) {
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  // SA_RESTART: data loading must not see EINTR; the loop checks the flag after the step anyway.
+  action.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &action, &saved_->int_action);
+  sigaction(SIGTERM, &action, &saved_->term_action);
+}
+
+ScopedStopSignals::~ScopedStopSignals() {
+  sigaction(SIGINT, &saved_->int_action, nullptr);
+  sigaction(SIGTERM, &saved_->term_action, nullptr);
+  delete saved_;
+}
+
+}  // namespace sfvo::training

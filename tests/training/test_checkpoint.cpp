@@ -1,0 +1,172 @@
+#include <catch2/catch.hpp>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+
+#include "sfvo/core/error.h"
+#include "sfvo/training/checkpoint.h"
+#include "tests/support.h"
+#include "tests/training/tiny_task.h"
+
+using namespace sfvo::training;
+using sfvo::test::TinyNet;
+using Catch::Matchers::Contains;
+using Catch::Matchers::Equals;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+// A module whose fc2 has a different shape, or an extra parameter, than TinyNet.
+struct OtherNetImpl : torch::nn::Module {
+  OtherNetImpl(int64_t out, bool extra) {
+    register_module("fc1", torch::nn::Linear(4, 16));
+    register_module("drop", torch::nn::Dropout(0.1));
+    register_module("fc2", torch::nn::Linear(16, out));
+    register_buffer("calls", torch::zeros({1}, torch::kLong));
+    if (extra) register_parameter("extra", torch::zeros({3}));
+  }
+};
+TORCH_MODULE(OtherNet);
+
+torch::optim::AdamW stepped_optimizer(TinyNet& net) {
+  torch::optim::AdamW optimizer(net->parameters(), torch::optim::AdamWOptions(1e-2));
+  for (int i = 0; i < 3; ++i) {
+    optimizer.zero_grad();
+    net->forward(torch::randn({8, 4})).pow(2).mean().backward();
+    optimizer.step();
+  }
+  return optimizer;
+}
+
+}  // namespace
+
+TEST_CASE("a checkpoint restores parameters, buffers, optimizer state, progress and the RNG", "[training][checkpoint]") {
+  torch::manual_seed(1);
+  TinyNet net;
+  auto optimizer = stepped_optimizer(net);
+  net->named_buffers()["calls"].fill_(7);
+  TrainingProgress progress;
+  progress.step = 3;
+  progress.epoch = 1;
+  progress.batch_in_epoch = 2;
+  progress.iteration = 4;
+  progress.log_lines = 5;
+  progress.loss_scale = 512;
+  progress.resolved_config = R"({"training":{}})";
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/checkpoint.pt";
+  save_checkpoint(path, *net, &optimizer, progress);
+  const torch::Tensor next_random = torch::rand({5});
+
+  torch::manual_seed(2);
+  TinyNet other;
+  auto other_optimizer = stepped_optimizer(other);
+  const TrainingProgress loaded = load_checkpoint(path, *other, &other_optimizer);
+  CHECK(torch::equal(torch::rand({5}), next_random));
+  CHECK(loaded.step == 3);
+  CHECK(loaded.epoch == 1);
+  CHECK(loaded.batch_in_epoch == 2);
+  CHECK(loaded.iteration == 4);
+  CHECK(loaded.log_lines == 5);
+  CHECK(loaded.loss_scale == 512);
+  CHECK(loaded.resolved_config == progress.resolved_config);
+  auto a = net->named_parameters(), b = other->named_parameters();
+  for (const auto& item : a) CHECK(torch::equal(item.value(), b[item.key()]));
+  CHECK(other->named_buffers()["calls"].item<int64_t>() == 7);
+  // The optimizer continues identically: one more step from the same gradient gives the same weights.
+  for (auto* pair : {&optimizer, &other_optimizer}) {
+    pair->zero_grad();
+  }
+  torch::manual_seed(9);
+  const torch::Tensor x = torch::randn({8, 4});
+  net->eval();
+  other->eval();
+  net->forward(x).pow(2).mean().backward();
+  other->forward(x).pow(2).mean().backward();
+  optimizer.step();
+  other_optimizer.step();
+  for (const auto& item : a) CHECK(torch::equal(item.value(), b[item.key()]));
+}
+
+TEST_CASE("loading names a missing parameter", "[training][checkpoint]") {
+  TinyNet net;
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/c.pt";
+  save_checkpoint(path, *net, nullptr, {});
+  OtherNet other(1, true);
+  CHECK_THROWS_WITH(load_checkpoint(path, *other, nullptr), Equals(path + ": model/extra: missing from the checkpoint"));
+}
+
+TEST_CASE("loading names a mis-shaped parameter with both shapes and changes nothing", "[training][checkpoint]") {
+  TinyNet net;
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/c.pt";
+  save_checkpoint(path, *net, nullptr, {});
+  OtherNet other(2, false);
+  const torch::Tensor before = other->named_parameters()["fc1.weight"].clone();
+  CHECK_THROWS_WITH(load_checkpoint(path, *other, nullptr),
+                    Equals(path + ": model/fc2.weight: expected [2, 16] Float, got [1, 16] Float"));
+  CHECK(torch::equal(other->named_parameters()["fc1.weight"], before));
+}
+
+TEST_CASE("loading names a checkpoint tensor the module does not have", "[training][checkpoint]") {
+  OtherNet bigger(1, true);
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/c.pt";
+  save_checkpoint(path, *bigger, nullptr, {});
+  TinyNet net;
+  CHECK_THROWS_WITH(load_checkpoint(path, *net, nullptr), Contains("model/extra: expected no such tensor"));
+}
+
+TEST_CASE("loading a file that is not a checkpoint names the file", "[training][checkpoint]") {
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/garbage.pt";
+  std::ofstream(path) << "not a zip archive";
+  TinyNet net;
+  CHECK_THROWS_AS(load_checkpoint(path, *net, nullptr), sfvo::InputError);
+  CHECK_THROWS_WITH(load_checkpoint(path, *net, nullptr), StartsWith(path + ": cannot read as a torch archive"));
+  CHECK_THROWS_WITH(load_checkpoint(path + ".missing", *net, nullptr), StartsWith(path + ".missing: "));
+}
+
+TEST_CASE("a checkpoint write that fails half way leaves the previous checkpoint intact", "[training][checkpoint]") {
+  const std::string dir = sfvo::test::make_temp_dir("ckpt");
+  const std::string path = dir + "/checkpoint.pt";
+  torch::manual_seed(3);
+  TinyNet first;
+  TrainingProgress progress;
+  progress.step = progress.iteration = 1;
+  save_checkpoint(path, *first, nullptr, progress);
+  const auto size_before = std::filesystem::file_size(path);
+
+  // The child writes a second checkpoint under a file size limit below its size: the write fails as
+  // on a full disk (EFBIG instead of SIGXFSZ, which is ignored).
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    struct rlimit limit {};
+    limit.rlim_cur = limit.rlim_max = 1024;
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    TinyNet second;
+    progress.step = progress.iteration = 2;
+    try {
+      save_checkpoint(path, *second, nullptr, progress);
+    } catch (const sfvo::InputError&) {
+      ::_exit(3);
+    } catch (...) {
+      ::_exit(4);
+    }
+    ::_exit(0);
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 3);  // the failure was reported as an InputError
+  CHECK(std::filesystem::file_size(path) == size_before);
+  TinyNet back;
+  CHECK(load_checkpoint(path, *back, nullptr, false).step == 1);
+  CHECK(torch::equal(back->fc1->weight, first->fc1->weight));
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) files += entry.is_regular_file();
+  CHECK(files == 1);  // no temporary left behind
+}
