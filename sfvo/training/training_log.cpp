@@ -154,8 +154,17 @@ void write_loss_plot(const std::string& path, const std::vector<StepRecord>& rec
     std::snprintf(label, sizeof(label), "1e%+d", static_cast<int>(e));
     cv::putText(image, label, {8, y + 5}, font, 0.5, axis, 1, cv::LINE_AA);
   }
-  for (int i = 0; i <= 5; ++i) {
-    const double step = x_min + (x_max - x_min) * i / 5.0;
+  // Round step ticks (1, 2 or 5 times a power of ten), about six of them.
+  const double raw_tick = (x_max - x_min) / 6.0;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(std::max(raw_tick, 1.0))));
+  double tick = magnitude;
+  for (double factor : {1.0, 2.0, 5.0, 10.0}) {
+    if (factor * magnitude >= raw_tick) {
+      tick = factor * magnitude;
+      break;
+    }
+  }
+  for (double step = 0; step <= x_max + 1e-9; step += tick) {
     const int x = to_pixel(step, 1).x;
     cv::line(image, {x, plot.y}, {x, plot.y + plot.height}, grid, 1);
     const std::string label = std::to_string(static_cast<int64_t>(std::lround(step)));
@@ -164,7 +173,10 @@ void write_loss_plot(const std::string& path, const std::vector<StepRecord>& rec
   cv::rectangle(image, plot, axis, 1);
   cv::putText(image, "optimizer step", {plot.x + plot.width / 2 - 60, height - 20}, font, 0.6, axis, 1, cv::LINE_AA);
   cv::putText(image, "loss (log)", {8, top - 18}, font, 0.55, axis, 1, cv::LINE_AA);
-  cv::putText(image, title.empty() ? std::string("training loss") : title, {plot.x, 30}, font, 0.7, {0, 0, 0}, 1, cv::LINE_AA);
+  const std::string heading = title.empty() ? std::string("training loss") : title;
+  int baseline = 0;
+  const cv::Size heading_size = cv::getTextSize(heading, font, 0.7, 1, &baseline);
+  cv::putText(image, heading, {plot.x + (plot.width - heading_size.width) / 2, 30}, font, 0.7, {0, 0, 0}, 1, cv::LINE_AA);
 
   // Tableau-like palette (BGR), total in black.
   const std::vector<cv::Scalar> palette = {{0, 0, 0},        {180, 119, 31}, {14, 127, 255}, {44, 160, 44},
