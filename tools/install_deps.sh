@@ -8,6 +8,7 @@ packages=(
   libopencv-dev libeigen3-dev libyaml-cpp-dev
   libcxxopts-dev nlohmann-json3-dev catch2
   opencv-doc
+  libgloo-dev
 )
 missing=()
 for p in "${packages[@]}"; do
