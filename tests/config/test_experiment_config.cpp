@@ -74,7 +74,7 @@ TEST_CASE("a JSON syntax error names the file and the line", "[config][experimen
   CHECK_THROWS_WITH(load_experiment_config(path), StartsWith(path + ":3: invalid JSON"));
 }
 
-TEST_CASE("--set overrides take the type of the key they replace", "[config][experiment][override]") {
+TEST_CASE("a --set override takes the type of the key it replaces", "[config][experiment][override]") {
   const std::string path = write_config(R"({"training": {"epochs": 3}})");
   const ExperimentConfig config = load_experiment_config(
       path, {"training.lr=3e-4", "training.epochs=7", "training.scheduler.type=cosine", "solver.record_history=true",
@@ -86,19 +86,19 @@ TEST_CASE("--set overrides take the type of the key they replace", "[config][exp
   CHECK(config.training.grad_clip_norm == 2.0);
 }
 
-TEST_CASE("--set of a key missing from the file overrides its default", "[config][experiment][override]") {
+TEST_CASE("a --set of a key missing from the file overrides its default", "[config][experiment][override]") {
   const std::string path = write_config("{}");
   CHECK(load_experiment_config(path, {"solver.iterations=5"}).solver.iterations == 5);
 }
 
-TEST_CASE("--set of an unknown path names it with the allowed keys", "[config][experiment][override]") {
+TEST_CASE("a --set of an unknown path names it with the allowed keys", "[config][experiment][override]") {
   const std::string path = write_config("{}");
   CHECK_THROWS_WITH(load_experiment_config(path, {"training.lrr=1"}),
                     StartsWith("--set training.lrr=1: training.lrr: unknown key; allowed keys in training: epochs, batch_size, lr,"));
   CHECK_THROWS_WITH(load_experiment_config(path, {"training.lr.x=1"}), Contains("training.lr.x: unknown key"));
 }
 
-TEST_CASE("--set with a value of the wrong type names the key and the expected type", "[config][experiment][override]") {
+TEST_CASE("a --set with a value of the wrong type names the key and the expected type", "[config][experiment][override]") {
   const std::string path = write_config("{}");
   CHECK_THROWS_WITH(load_experiment_config(path, {"training.epochs=x"}),
                     Equals("--set training.epochs=x: training.epochs: expected number, got \"x\""));
