@@ -33,7 +33,12 @@ torch::Device resolve_device(const std::string& name, const Distributed* distrib
     const int count = static_cast<int>(torch::cuda::device_count());
     return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(local % count));
   }
-  return torch::Device(name);  // "cuda:N"
+  const torch::Device device(name);  // "cuda:N"
+  if (!compat::cuda_available() || device.index() >= static_cast<int>(torch::cuda::device_count())) {
+    throw std::invalid_argument("training.device = \"" + name + "\": expected a visible CUDA device, got " +
+                                std::to_string(compat::cuda_available() ? torch::cuda::device_count() : 0) + " devices");
+  }
+  return device;
 }
 
 std::string format_number(double value) {

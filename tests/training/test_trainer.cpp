@@ -1,7 +1,9 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <fstream>
 
+#include "sfvo/core/torch_compat.h"
 #include "sfvo/training/checkpoint.h"
 #include "sfvo/training/lr_schedule.h"
 #include "sfvo/training/trainer.h"
@@ -214,6 +216,11 @@ TEST_CASE("the validator runs every validate_every_epochs epochs in eval mode", 
   CountingValidator validator;
   REQUIRE(Trainer(options, "{}").fit(*task, &validator).status == TrainStatus::kCompleted);
   CHECK(validator.epochs == std::vector<int64_t>{1, 3});
+  std::ifstream log(dir + "/train_log.jsonl");
+  std::string line;
+  int validation_lines = 0;
+  while (std::getline(log, line)) validation_lines += line.find("\"type\":\"validation\"") != std::string::npos;
+  CHECK(validation_lines == 2);
   CHECK_FALSE(validator.was_training);
   CHECK(model.module().is_training());
 }
@@ -243,4 +250,100 @@ TEST_CASE("the learning rate warms up linearly then follows its schedule", "[tra
   CHECK(stepped.at(99) == Approx(1.0));
   CHECK(stepped.at(100) == Approx(0.1));
   CHECK(stepped.at(250) == Approx(0.01));
+}
+
+TEST_CASE("a checkpoint is written every checkpoint_every_steps optimizer steps", "[training][trainer][checkpoint]") {
+  const std::string dir = sfvo::test::make_temp_dir("every");
+  TrainingOptions options = tiny_options(dir);
+  options.epochs = 1;
+  options.checkpoint_every_steps = 2;
+  // Before each batch, the stream notes the step of the checkpoint on disk (-1: none yet).
+  struct Watching : TinyStream {
+    using TinyStream::TinyStream;
+    std::string path;
+    std::vector<int64_t> seen;
+    std::optional<sfvo::test::TinyBatch> next() override {
+      TinyModel probe;
+      seen.push_back(std::filesystem::exists(path) ? load_checkpoint(path, probe.module(), nullptr, false).step : -1);
+      return TinyStream::next();
+    }
+  } stream(5, 8, 3);
+  stream.path = dir + "/checkpoint.pt";
+  TinyModel model;
+  auto task = make_training_task(model, static_cast<TinyStream&>(stream));
+  REQUIRE(Trainer(options, "{}").fit(*task).status == TrainStatus::kCompleted);
+  CHECK(stream.seen == std::vector<int64_t>{-1, -1, 2, 2, 4});
+  TinyModel back;
+  CHECK(load_checkpoint(stream.path, back.module(), nullptr, false).step == 5);
+}
+
+TEST_CASE("init.from = sfvo starts from a checkpoint's weights", "[training][trainer][init]") {
+  const std::string dir = sfvo::test::make_temp_dir("init");
+  torch::manual_seed(21);
+  TinyModel source;
+  save_checkpoint(dir + "/source.pt", source.module(), nullptr, {});
+  TrainingOptions options = tiny_options(dir + "/run");
+  options.epochs = 1;
+  options.lr = 1e-12;  // the run barely moves the weights: they must be the source's
+  options.scheduler.type = SchedulerType::kConstant;
+  options.init.from = InitFrom::kSfvo;
+  options.init.checkpoint = dir + "/source.pt";
+  torch::manual_seed(22);
+  TinyModel model;
+  REQUIRE(sfvo::test::max_abs_diff(model.net->fc1->weight, source.net->fc1->weight) > 1e-2);
+  TinyStream stream(2, 8, 3);
+  auto task = make_training_task(model, stream);
+  REQUIRE(Trainer(options, "{}").fit(*task).status == TrainStatus::kCompleted);
+  CHECK(sfvo::test::max_abs_diff(model.net->fc1->weight, source.net->fc1->weight) < 1e-6);
+}
+
+TEST_CASE("a resume with a different number of ranks is refused naming the key", "[training][trainer][resume]") {
+  const std::string dir = sfvo::test::make_temp_dir("ranks");
+  TinyModel model;
+  TrainingProgress progress;
+  progress.world_size = 2;
+  torch::optim::AdamW optimizer(model.module().parameters(), torch::optim::AdamWOptions(1e-3));
+  save_checkpoint(dir + "/c.pt", model.module(), &optimizer, progress);
+  TinyStream stream(2, 8, 3);
+  auto task = make_training_task(model, stream);
+  CHECK_THROWS_WITH(Trainer(tiny_options(dir), "{}").fit(*task, nullptr, dir + "/c.pt"),
+                    Contains("meta/world_size: expected 1"));
+}
+
+TEST_CASE("a CUDA device that is not there is an error naming the option", "[training][trainer]") {
+  if (sfvo::compat::cuda_available()) return;
+  TrainingOptions options = tiny_options(sfvo::test::make_temp_dir("nocuda"));
+  options.device = "cuda:0";
+  CHECK_THROWS_WITH(Trainer(options, "{}"), Contains("training.device = \"cuda:0\": expected a visible CUDA device"));
+}
+
+TEST_CASE("bf16 and fp16 mixed precision train the tiny task on CUDA", "[training][trainer][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  for (const MixedPrecision precision : {MixedPrecision::kBf16, MixedPrecision::kFp16}) {
+    const std::string dir = sfvo::test::make_temp_dir("amp");
+    TrainingOptions options = tiny_options(dir);
+    options.device = "cuda";
+    options.epochs = 4;
+    options.mixed_precision = precision;
+    options.scheduler.type = SchedulerType::kConstant;
+    torch::manual_seed(5);
+    TinyModel model(0.0);
+    TinyStream stream(10, 32, 3);
+    struct OnDevice : TinyStream {
+      using TinyStream::TinyStream;
+      std::optional<sfvo::test::TinyBatch> next() override {
+        auto batch = TinyStream::next();
+        if (batch) batch->x = batch->x.cuda(), batch->y = batch->y.cuda();
+        return batch;
+      }
+    } device_stream(10, 32, 3);
+    auto task = make_training_task(model, static_cast<TinyStream&>(device_stream));
+    Trainer trainer(options, "{}");
+    const TrainResult result = trainer.fit(*task);
+    INFO(to_string(precision));
+    REQUIRE(result.status == TrainStatus::kCompleted);
+    const auto& h = trainer.history();
+    CHECK(std::isfinite(h.back().total));
+    CHECK(h.back().total < 0.5 * h.front().total);
+  }
 }
