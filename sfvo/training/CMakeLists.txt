@@ -11,14 +11,18 @@ sfvo_add_library(sfvo_training
   DEPS sfvo::loss sfvo::core nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 add_library(sfvo::training ALIAS sfvo_training)
 
-# c10d's Gloo headers include Gloo's own (Debian: libgloo-dev). NCCL is used where LibTorch is a
-# CUDA build and nccl.h is found (PyTorch's wheels ship it under nvidia/nccl); otherwise CUDA
-# tensors go through Gloo.
-find_path(SFVO_GLOO_INCLUDE_DIR gloo/algorithm.h)
-if(NOT SFVO_GLOO_INCLUDE_DIR)
-  message(FATAL_ERROR "sfvo/training needs Gloo's headers (Debian: apt-get install libgloo-dev)")
+# c10d's Gloo process group needs Gloo's headers (Debian: libgloo-dev). NCCL is used where LibTorch
+# is a CUDA build and nccl.h is found (PyTorch's wheels ship it under nvidia/nccl). Without Gloo's
+# headers (PyTorch's bundled LibTorch ships none) the library still builds: CUDA ranks use NCCL,
+# and CPU ranks are refused with a message saying why.
+find_path(SFVO_GLOO_INCLUDE_DIR gloo/algorithm.h HINTS ENV GLOO_ROOT PATH_SUFFIXES include)
+if(SFVO_GLOO_INCLUDE_DIR)
+  target_include_directories(sfvo_training PRIVATE ${SFVO_GLOO_INCLUDE_DIR})
+  target_compile_definitions(sfvo_training PRIVATE SFVO_WITH_GLOO)
+else()
+  message(WARNING "sfvo/training: Gloo headers not found (apt-get install libgloo-dev, or set GLOO_ROOT): "
+                  "no distributed training on the CPU")
 endif()
-target_include_directories(sfvo_training PRIVATE ${SFVO_GLOO_INCLUDE_DIR})
 if(SFVO_TORCH_HAS_CUDA)
   find_path(SFVO_NCCL_INCLUDE_DIR nccl.h HINTS ENV NCCL_ROOT ENV NCCL_HOME PATH_SUFFIXES include)
   if(SFVO_NCCL_INCLUDE_DIR)

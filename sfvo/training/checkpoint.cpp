@@ -17,7 +17,9 @@ namespace {
 template <class Map>
 typename Map::key_type state_key(const torch::Tensor& parameter) {
   if constexpr (std::is_same_v<typename Map::key_type, std::string>) {
-    return c10::guts::to_string(parameter.unsafeGetTensorImpl());
+    std::ostringstream key;  // what LibTorch 1.13's optimizers use (c10::guts::to_string of the pointer)
+    key << parameter.unsafeGetTensorImpl();
+    return key.str();
   } else {
     return parameter.unsafeGetTensorImpl();
   }

@@ -1,13 +1,19 @@
-// c10d's process groups compile only under USE_C10D_GLOO / USE_C10D_NCCL. LibTorch's CMake flags
-// carry USE_C10D_GLOO (and USE_DISTRIBUTED); NCCL's macro is ours to set where nccl.h was found.
+// c10d's process groups compile only under USE_C10D_GLOO / USE_C10D_NCCL. Debian's LibTorch flags
+// carry USE_C10D_GLOO, PyTorch's bundled LibTorch carries neither: CMake sets SFVO_WITH_GLOO and
+// SFVO_WITH_NCCL where it found the headers, and the macros follow them.
+#if defined(SFVO_WITH_GLOO) && !defined(USE_C10D_GLOO)
+#define USE_C10D_GLOO
+#endif
 #if defined(SFVO_WITH_NCCL) && !defined(USE_C10D_NCCL)
 #define USE_C10D_NCCL
 #endif
 
 #include "sfvo/training/distributed.h"
 
-#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#ifdef SFVO_WITH_GLOO
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#endif
 #ifdef SFVO_WITH_NCCL
 #include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
 #endif
@@ -72,6 +78,14 @@ void unflatten_into(const torch::Tensor& flat, const std::vector<torch::Tensor>&
 
 }  // namespace
 
+bool Distributed::has_gloo() {
+#ifdef SFVO_WITH_GLOO
+  return true;
+#else
+  return false;
+#endif
+}
+
 DistributedEnv DistributedEnv::from_environment() {
   DistributedEnv env;
   const auto world = env_integer("WORLD_SIZE", 1, 65536);
@@ -92,7 +106,9 @@ DistributedEnv DistributedEnv::from_environment() {
 
 struct Distributed::Impl {
   c10::intrusive_ptr<c10d::TCPStore> store;
+#ifdef SFVO_WITH_GLOO
   c10::intrusive_ptr<c10d::ProcessGroupGloo> gloo;
+#endif
 #ifdef SFVO_WITH_NCCL
   c10::intrusive_ptr<c10d::ProcessGroupNCCL> nccl;
 #endif
@@ -102,7 +118,9 @@ struct Distributed::Impl {
 #ifdef SFVO_WITH_NCCL
     if (nccl) return f(*nccl);
 #endif
+#ifdef SFVO_WITH_GLOO
     f(*gloo);
+#endif
   }
 };
 
@@ -129,7 +147,7 @@ std::shared_ptr<Distributed> Distributed::connect(const DistributedEnv& env, con
   store_options.waitWorkers = true;
   store_options.timeout = timeout;
   impl->store = c10::make_intrusive<c10d::TCPStore>(env.master_addr, store_options);
-  std::string backend = "gloo";
+  std::string backend;
 #ifdef SFVO_WITH_NCCL
   if (device.is_cuda()) {
     auto options = c10d::ProcessGroupNCCL::Options::create();
@@ -138,13 +156,20 @@ std::shared_ptr<Distributed> Distributed::connect(const DistributedEnv& env, con
     backend = "nccl";
   }
 #endif
-  if (backend == "gloo") {
+  if (backend.empty()) {
+#ifdef SFVO_WITH_GLOO
     auto options = c10d::ProcessGroupGloo::Options::create(timeout);
     // Gloo binds to the interface that reaches MASTER_ADDR's name; loopback for a single host.
     const bool local = env.master_addr == "127.0.0.1" || env.master_addr == "localhost";
     options->devices.push_back(local ? c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1")
                                      : c10d::ProcessGroupGloo::createDefaultDevice());
     impl->gloo = c10::make_intrusive<c10d::ProcessGroupGloo>(impl->store, env.rank, env.world_size, options);
+    backend = "gloo";
+#else
+    throw std::invalid_argument(std::string("distributed training on ") + (device.is_cuda() ? "CUDA" : "the CPU") +
+                                " needs " + (device.is_cuda() ? "NCCL or Gloo" : "Gloo") +
+                                ", and this build has neither (see docs/training.md, build notes)");
+#endif
   }
   return std::shared_ptr<Distributed>(new Distributed(std::move(impl), env, backend));
 }

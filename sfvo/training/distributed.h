@@ -34,6 +34,8 @@ class Distributed {
   static std::shared_ptr<Distributed> connect(const DistributedEnv& env, const torch::Device& device,
                                               std::chrono::milliseconds timeout = std::chrono::minutes(5));
   ~Distributed();
+  /// Whether this build has c10d's Gloo backend (CPU ranks need it).
+  static bool has_gloo();
 
   int rank() const { return rank_; }
   int world_size() const { return world_size_; }

@@ -73,6 +73,10 @@ std::map<std::string, torch::Tensor> read_params(const std::string& path) {
 
 TEST_CASE("two Gloo ranks on loopback end with the parameters of one process on the combined batch",
           "[training][distributed]") {
+  if (!Distributed::has_gloo()) {
+    WARN("skipped: this build has no Gloo backend");
+    return;
+  }
   const std::string dir = sfvo::test::make_temp_dir("ddp");
   const int port = free_port();
   const pid_t rank0 = spawn_rank(0, 2, port, dir + "/rank0.pt", dir + "/run");
