@@ -121,6 +121,10 @@ TrainResult Trainer::fit(TrainingTask& task, Validator* validator, const std::st
                                          " (this run's ranks: the data order depends on them), got " +
                                          std::to_string(saved.world_size));
     }
+    if (saved.data_seed != options_.seed) {
+      throw_input_error(resume_from, "meta/data_seed: expected " + std::to_string(options_.seed) +
+                                         " (training.seed: the data order depends on it), got " + std::to_string(saved.data_seed));
+    }
     const std::string resolved = progress.resolved_config;
     progress = saved;
     progress.resolved_config = resolved;

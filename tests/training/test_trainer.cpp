@@ -297,7 +297,7 @@ TEST_CASE("init.from = sfvo starts from a checkpoint's weights", "[training][tra
   CHECK(sfvo::test::max_abs_diff(model.net->fc1->weight, source.net->fc1->weight) < 1e-6);
 }
 
-TEST_CASE("a resume with a different number of ranks is refused naming the key", "[training][trainer][resume]") {
+TEST_CASE("a resume with other ranks or another seed is refused naming the key", "[training][trainer][resume]") {
   const std::string dir = sfvo::test::make_temp_dir("ranks");
   TinyModel model;
   TrainingProgress progress;
@@ -308,6 +308,11 @@ TEST_CASE("a resume with a different number of ranks is refused naming the key",
   auto task = make_training_task(model, stream);
   CHECK_THROWS_WITH(Trainer(tiny_options(dir), "{}").fit(*task, nullptr, dir + "/c.pt"),
                     Contains("meta/world_size: expected 1"));
+  progress.world_size = 1;
+  progress.data_seed = 6;
+  save_checkpoint(dir + "/d.pt", model.module(), &optimizer, progress);
+  CHECK_THROWS_WITH(Trainer(tiny_options(dir), "{}").fit(*task, nullptr, dir + "/d.pt"),
+                    Contains("meta/data_seed: expected 5 (training.seed"));
 }
 
 TEST_CASE("a CUDA device that is not there is an error naming the option", "[training][trainer]") {
