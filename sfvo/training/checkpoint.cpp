@@ -329,6 +329,12 @@ TrainingProgress load_checkpoint(const std::string& path, torch::nn::Module& mod
   return progress;
 }
 
+CheckpointContents read_checkpoint(const std::string& path) {
+  Reader reader = read_entries(path);
+  return CheckpointContents{std::move(reader.entries.strings), std::move(reader.entries.integers),
+                            std::move(reader.entries.floats), std::move(reader.entries.tensors)};
+}
+
 void load_checkpoint_weights(const std::string& path, torch::nn::Module& module) {
   restore_model(read_entries(path), module);
 }

@@ -3,7 +3,9 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <map>
 #include <string>
+#include <vector>
 
 namespace sfvo::training {
 
@@ -51,6 +53,17 @@ TrainingProgress load_checkpoint(const std::string& path, torch::nn::Module& mod
 /// Copies only the model/ weights of a checkpoint into `module` (training.init.from = "sfvo").
 /// Same checks as load_checkpoint.
 void load_checkpoint_weights(const std::string& path, torch::nn::Module& module);
+
+/// Every entry of a checkpoint, by dictionary, after the format and version checks (for importers
+/// and tools that read a checkpoint without the module it came from, e.g. its resolved config).
+struct CheckpointContents {
+  std::map<std::string, std::string> strings;
+  std::map<std::string, int64_t> integers;
+  std::map<std::string, double> floats;
+  std::map<std::string, torch::Tensor> tensors;
+};
+/// Throws InputError naming the path for a file that is not an sfvo checkpoint of this version.
+CheckpointContents read_checkpoint(const std::string& path);
 
 /// The torch CPU generator state, and CUDA's when CUDA is available (for checkpoints).
 struct RngState {

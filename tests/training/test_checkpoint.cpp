@@ -170,3 +170,28 @@ TEST_CASE("a checkpoint write that fails half way leaves the previous checkpoint
   for (const auto& entry : std::filesystem::directory_iterator(dir)) files += entry.is_regular_file();
   CHECK(files == 1);  // no temporary left behind
 }
+
+TEST_CASE("a checkpoint's entries can be read without its module, under the documented keys", "[training][checkpoint]") {
+  TinyNet net;
+  torch::optim::AdamW optimizer = stepped_optimizer(net);
+  TrainingProgress progress;
+  progress.step = progress.iteration = 3;
+  progress.resolved_config = "{\"training\": {}}";
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/c.pt";
+  save_checkpoint(path, *net, &optimizer, progress);
+  const CheckpointContents contents = read_checkpoint(path);
+  CHECK(contents.strings.at("meta/format") == "sfvo-checkpoint");
+  CHECK(contents.strings.at("config/resolved") == progress.resolved_config);
+  CHECK(contents.strings.at("optimizer/type") == "adamw");
+  CHECK(contents.integers.at("meta/version") == 1);
+  CHECK(contents.integers.at("meta/step") == 3);
+  CHECK(contents.integers.at("optimizer/fc1.weight/step") == 3);
+  CHECK(contents.floats.at("meta/loss_scale") == 1.0);
+  CHECK(torch::equal(contents.tensors.at("model/fc1.weight"), net->fc1->weight));
+  CHECK(contents.tensors.at("model/calls").scalar_type() == torch::kLong);
+  CHECK(contents.tensors.at("optimizer/fc2.bias/exp_avg_sq").sizes() == net->fc2->bias.sizes());
+  CHECK(contents.tensors.count("rng/torch_cpu") == 1);
+  size_t model_entries = 0;
+  for (const auto& entry : contents.tensors) model_entries += entry.first.rfind("model/", 0) == 0;
+  CHECK(model_entries == 5);  // 4 parameters and 1 buffer
+}
