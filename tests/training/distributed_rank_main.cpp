@@ -32,6 +32,23 @@ int main(int argc, char** argv) {
     torch::serialize::OutputArchive archive;
     for (const auto& item : model.module().named_parameters()) archive.write(item.key() == "fc1.weight" ? "w1" :
         item.key() == "fc1.bias" ? "b1" : item.key() == "fc2.weight" ? "w2" : "b2", item.value().detach());
+    // The collectives themselves: a gradient of (rank + 1) averages to 1.5 over two ranks, spread
+    // over several buckets (a 64-byte bucket size splits the three tensors); sum and max.
+    std::vector<torch::Tensor> parameters;
+    for (int64_t n : {5, 17, 3}) {
+      torch::Tensor p = torch::zeros({n}, torch::requires_grad());
+      p.mutable_grad() = torch::full({n}, static_cast<float>(group->rank() + 1)) * torch::arange(n).to(torch::kFloat);
+      parameters.push_back(p);
+    }
+    parameters.push_back(torch::zeros({2}, torch::requires_grad()));  // no gradient on any rank
+    group->average_gradients(parameters, 64);
+    archive.write("averaged", torch::cat({parameters[0].grad(), parameters[1].grad(), parameters[2].grad(), parameters[3].grad()}));
+    torch::Tensor sum = torch::full({2}, static_cast<double>(group->rank() + 1), torch::kFloat64);
+    torch::Tensor max = sum.clone();
+    group->all_reduce_sum(sum);
+    group->all_reduce_max(max);
+    archive.write("sum", sum);
+    archive.write("max", max);
     archive.save_to(argv[1]);
     return 0;
   } catch (const std::exception& error) {

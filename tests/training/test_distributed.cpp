@@ -115,6 +115,20 @@ TEST_CASE("two Gloo ranks on loopback end with the parameters of one process on 
     CHECK(sfvo::test::max_abs_diff(p0.at(key), value) < 1e-6);
   }
   CHECK(sfvo::test::max_abs_diff(single.at("w1"), initial) > 1e-3);  // training moved the weights
+  // The collectives directly: mean of (rank + 1) * index over ranks 0 and 1 is 1.5 * index.
+  for (const std::string file : {"/rank0.pt", "/rank1.pt"}) {
+    torch::serialize::InputArchive archive;
+    archive.load_from(dir + file);
+    torch::Tensor averaged, sum, max;
+    archive.read("averaged", averaged);
+    archive.read("sum", sum);
+    archive.read("max", max);
+    const torch::Tensor expected = torch::cat({torch::arange(5), torch::arange(17), torch::arange(3), torch::zeros({2})}).to(torch::kFloat) * 1.5;
+    expected.narrow(0, 25, 2).zero_();
+    CHECK(torch::allclose(averaged, expected));
+    CHECK(torch::equal(sum, torch::full({2}, 3.0, torch::kFloat64)));
+    CHECK(torch::equal(max, torch::full({2}, 2.0, torch::kFloat64)));
+  }
   // Only rank 0 wrote the run's files.
   CHECK(std::filesystem::exists(dir + "/run/checkpoint.pt"));
 }
