@@ -118,3 +118,27 @@ TEST_CASE("solver converges within the iteration counts stated in docs/solver.md
   CHECK(settled_warm > 0);
   CHECK(settled_warm < settled_cold);
 }
+
+TEST_CASE("with uniform weights over 1-80 m the alternation drifts away while the coupled solver converges",
+          "[solver][pnp][convergence]") {
+  // The property behind the decoupled weights (docs/solver.md): a translation error dt biases the
+  // Wahba step by about dt / Z over the rotation weights, and a rotation error biases the linear
+  // translation step by about dtheta * Z over the translation weights; the loop gain is the ratio
+  // of those depth averages, above 1 when both use the same weights on a wide depth range.
+  torch::manual_seed(13);
+  SyntheticSpec spec;
+  spec.batch = 16;
+  auto data = make_problem(spec);
+  for (auto* c : {&data.problem.forward, &data.problem.backward}) {
+    c->rotation_weights = torch::ones_like(c->rotation_weights);
+    c->translation_weights = torch::ones_like(c->translation_weights);
+  }
+  const auto decoupled = make_solver(20)->forward(data.problem);
+  CHECK(rotation_error_deg(decoupled.R_next_cur, data.R_true).median().item<double>() > 10.0);
+  auto shared = data.problem;
+  shared.forward.translation_weights = torch::Tensor();
+  shared.backward.translation_weights = torch::Tensor();
+  const auto coupled = make_solver(20, PnpMode::kCoupled)->forward(shared);
+  CHECK(rotation_error_deg(coupled.R_next_cur, data.R_true).max().item<double>() < 1e-4);
+  CHECK(translation_error_m(coupled.t_next_cur, data.t_true).max().item<double>() < 1e-5);
+}
