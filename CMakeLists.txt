@@ -5,6 +5,7 @@ project(sfvo VERSION 0.1.0 LANGUAGES CXX)
 # same sources build against PyTorch's bundled LibTorch 2.x (docs/gpu.md).
 option(SFVO_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(SFVO_BUILD_TOOLS "Build the command line programs" ON)
+option(SFVO_BUILD_FUZZERS "Build the libFuzzer targets (clang only; not part of CI)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
@@ -14,10 +15,16 @@ include(cmake/SfvoTargets.cmake)
 
 add_subdirectory(sfvo/core)
 add_subdirectory(sfvo/geometry)
+add_subdirectory(sfvo/checkpoint)
+add_subdirectory(sfvo/model/unimatch)
 # add_subdirectory(sfvo/solver)
 
 if(SFVO_BUILD_TOOLS)
-  # add_subdirectory(tools)
+  add_subdirectory(tools)
+endif()
+
+if(SFVO_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(SFVO_BUILD_TESTS)

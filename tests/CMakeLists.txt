@@ -21,5 +21,7 @@ function(sfvo_add_test name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(checkpoint)
+add_subdirectory(model)
 # add_subdirectory(geometry)
 # add_subdirectory(solver)

@@ -1,0 +1,15 @@
+# libFuzzer targets (clang only): cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++
+#   -DSFVO_BUILD_FUZZERS=ON -DSFVO_BUILD_TESTS=OFF -DSFVO_BUILD_TOOLS=OFF; see docs/unimatch.md.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "SFVO_BUILD_FUZZERS needs clang (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}")
+endif()
+# The reader's sources are compiled into the target so that they carry the coverage and ASan
+# instrumentation; LibTorch itself stays uninstrumented.
+add_executable(fuzz_checkpoint_pickle
+  fuzz_checkpoint_pickle.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/checkpoint/pickle.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/checkpoint/tensor_records.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/core/error.cpp)
+target_link_libraries(fuzz_checkpoint_pickle PRIVATE sfvo_options sfvo_torch)
+target_compile_options(fuzz_checkpoint_pickle PRIVATE -fsanitize=fuzzer,address -g -O1)
+target_link_options(fuzz_checkpoint_pickle PRIVATE -fsanitize=fuzzer,address)

@@ -1,0 +1,97 @@
+#include "sfvo/model/unimatch/attention.h"
+
+#include <cmath>
+
+#include "sfvo/core/torch_compat.h"
+
+namespace sfvo::unimatch {
+
+torch::Tensor scaled_dot_product_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                           const torch::Tensor& mask) {
+  TORCH_CHECK(q.dim() == 3 && k.dim() == 3 && v.dim() == 3 && q.size(0) == k.size(0) && k.sizes() == v.sizes() &&
+                  q.size(2) == k.size(2),
+              "scaled_dot_product_attention: expected q [N, Lq, C], k = v [N, Lk, C], got ", q.sizes(), ", ",
+              k.sizes(), ", ", v.sizes());
+  const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1);
+  if (mask.defined()) {
+    TORCH_CHECK(mask.dim() == 3 && n % mask.size(0) == 0 && mask.size(1) == lq && mask.size(2) == lk,
+                "scaled_dot_product_attention: expected mask [G, ", lq, ", ", lk, "] with N = ", n,
+                " divisible by G, got ", mask.sizes());
+  }
+#if SFVO_TORCH_AT_LEAST(2, 0)
+  // The fused kernel on the GPU; the CPU keeps the reference arithmetic of the official code so
+  // that CPU results do not depend on the LibTorch version.
+  if (q.is_cuda()) {
+    torch::Tensor expanded;
+    if (mask.defined()) {
+      const int64_t g = mask.size(0);
+      expanded = mask.to(q.scalar_type()).unsqueeze(0).expand({n / g, g, lq, lk}).reshape({n, lq, lk});
+    }
+    return at::scaled_dot_product_attention(q, k, v, expanded);
+  }
+#endif
+  auto scores = torch::bmm(q, k.transpose(1, 2)) / std::sqrt(static_cast<double>(q.size(2)));  // [N, Lq, Lk]
+  if (mask.defined()) {
+    const int64_t g = mask.size(0);
+    scores = (scores.view({n / g, g, lq, lk}) + mask).view({n, lq, lk});
+  }
+  return torch::bmm(torch::softmax(scores, -1), v);  // [N, Lq, C]
+}
+
+torch::Tensor WindowLayout::partition(const torch::Tensor& tokens) const {
+  const int64_t b = tokens.size(0), c = tokens.size(2), k = splits;
+  auto x = tokens.view({b, height, width, c});
+  if (shifted) x = torch::roll(x, {-shift_h(), -shift_w()}, {1, 2});
+  return x.view({b, k, window_h(), k, window_w(), c})
+      .permute({0, 1, 3, 2, 4, 5})
+      .reshape({b * k * k, window_h() * window_w(), c});  // [B*K*K, Lw, C]
+}
+
+torch::Tensor WindowLayout::merge(const torch::Tensor& windows) const {
+  const int64_t k = splits, c = windows.size(2), b = windows.size(0) / (k * k);
+  auto x = windows.view({b, k, k, window_h(), window_w(), c})
+               .permute({0, 1, 3, 2, 4, 5})
+               .reshape({b, height, width, c});  // [B, H, W, C]
+  if (shifted) x = torch::roll(x, {shift_h(), shift_w()}, {1, 2});
+  return x.view({b, height * width, c});
+}
+
+namespace {
+
+// [start, stop) of Python's slice(start, stop) over n items (stop == kEnd for None).
+constexpr int64_t kEnd = INT64_MAX;
+std::pair<int64_t, int64_t> python_slice(int64_t start, int64_t stop, int64_t n) {
+  auto wrap = [n](int64_t i) { return i < 0 ? std::max<int64_t>(i + n, 0) : std::min(i, n); };
+  const int64_t s = wrap(start), e = stop == kEnd ? n : wrap(stop);
+  return {s, std::max(s, e)};
+}
+
+}  // namespace
+
+torch::Tensor shifted_window_mask(const WindowLayout& layout, const torch::Device& device) {
+  const int64_t h = layout.height, w = layout.width, wh = layout.window_h(), ww = layout.window_w();
+  const int64_t sh = wh / 2, sw = ww / 2;
+  // Region labels of upstream's generate_shift_window_attn_mask, including its Python slice
+  // semantics (slice(-0, None) is the whole axis), so that tiny windows behave identically.
+  const std::pair<int64_t, int64_t> h_slices[] = {{0, -wh}, {-wh, -sh}, {-sh, kEnd}};
+  const std::pair<int64_t, int64_t> w_slices[] = {{0, -ww}, {-ww, -sw}, {-sw, kEnd}};
+  auto labels = torch::zeros({h, w}, torch::kFloat32);  // [H, W]
+  auto acc = labels.accessor<float, 2>();
+  float count = 0;
+  for (const auto& hs : h_slices) {
+    const auto [h0, h1] = python_slice(hs.first, hs.second, h);
+    for (const auto& ws : w_slices) {
+      const auto [w0, w1] = python_slice(ws.first, ws.second, w);
+      for (int64_t y = h0; y < h1; ++y)
+        for (int64_t x = w0; x < w1; ++x) acc[y][x] = count;
+      count += 1;
+    }
+  }
+  WindowLayout unshifted = layout;
+  unshifted.shifted = false;
+  const auto windows = unshifted.partition(labels.view({1, h * w, 1})).squeeze(2);  // [K*K, Lw]
+  const auto diff = windows.unsqueeze(1) - windows.unsqueeze(2);                      // [K*K, Lw, Lw]
+  return torch::where(diff != 0, torch::full({}, -100.0f), torch::zeros({})).to(device);
+}
+
+}  // namespace sfvo::unimatch

@@ -1,0 +1,37 @@
+#pragma once
+
+#include <torch/torch.h>
+
+namespace sfvo::unimatch {
+
+/// Single-head scaled dot-product attention softmax(q k^T / sqrt(C)) v, with an optional additive
+/// mask broadcast over the leading batch dimension.
+/// Shapes: q [N, Lq, C], k, v [N, Lk, C]; mask [G, Lq, Lk] with N % G == 0 (window n uses mask n % G)
+/// or undefined; returns [N, Lq, C].
+torch::Tensor scaled_dot_product_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                           const torch::Tensor& mask = {});
+
+/// Token layout of split-window attention: the [B, H, W, C] map cyclically shifted by
+/// (-shift_h, -shift_w) (Swin) and cut into splits x splits windows.
+struct WindowLayout {
+  int64_t height = 0;
+  int64_t width = 0;
+  int64_t splits = 1;
+  bool shifted = false;
+
+  int64_t window_h() const { return height / splits; }
+  int64_t window_w() const { return width / splits; }
+  int64_t shift_h() const { return shifted ? window_h() / 2 : 0; }
+  int64_t shift_w() const { return shifted ? window_w() / 2 : 0; }
+
+  /// Shapes: [B, H*W, C] -> [B*splits^2, window_h*window_w, C] (window index = (b*K + i)*K + j).
+  torch::Tensor partition(const torch::Tensor& tokens) const;
+  /// Inverse of partition: [B*splits^2, window_h*window_w, C] -> [B, H*W, C].
+  torch::Tensor merge(const torch::Tensor& windows) const;
+};
+
+/// Additive mask (0 or -100, as upstream) that keeps shifted windows from attending across the
+/// wrap-around seams. Shapes: returns [splits^2, Lw, Lw], Lw = window_h * window_w, float32.
+torch::Tensor shifted_window_mask(const WindowLayout& layout, const torch::Device& device);
+
+}  // namespace sfvo::unimatch

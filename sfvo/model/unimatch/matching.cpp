@@ -1,0 +1,55 @@
+#include "sfvo/model/unimatch/matching.h"
+
+#include <cmath>
+
+namespace sfvo::unimatch {
+namespace {
+
+// Pixel coordinates (x, y) of an H x W grid. Shapes: [H*W, 2].
+torch::Tensor pixel_grid(int64_t h, int64_t w, const torch::TensorOptions& options) {
+  const auto ys = torch::arange(h, options).view({h, 1}).expand({h, w});
+  const auto xs = torch::arange(w, options).view({1, w}).expand({h, w});
+  return torch::stack({xs, ys}, -1).view({h * w, 2});
+}
+
+}  // namespace
+
+torch::Tensor global_correlation_softmax_flow(const torch::Tensor& feature0, const torch::Tensor& feature1,
+                                              bool bidirectional) {
+  TORCH_CHECK(feature0.dim() == 4 && feature0.sizes() == feature1.sizes(),
+              "global_correlation_softmax_flow: expected two [B, C, H, W] of one shape, got ", feature0.sizes(),
+              " and ", feature1.sizes());
+  const int64_t b = feature0.size(0), c = feature0.size(1), h = feature0.size(2), w = feature0.size(3);
+  const auto f0 = feature0.flatten(2).transpose(1, 2);                                            // [B, HW, C]
+  const auto f1 = feature1.flatten(2);                                                            // [B, C, HW]
+  const auto correlation = torch::bmm(f0, f1) / std::sqrt(static_cast<double>(c));               // [B, HW, HW]
+  const auto grid = pixel_grid(h, w, feature0.options());                                         // [HW, 2]
+  auto to_flow = [&](const torch::Tensor& prob) {  // [B, HW, HW] rows sum to 1 -> [B, 2, H, W]
+    return (torch::matmul(prob, grid) - grid).transpose(1, 2).reshape({b, 2, h, w});
+  };
+  const auto forward = to_flow(torch::softmax(correlation, -1));
+  if (!bidirectional) return forward;
+  // Backward flow is the softmax of the transposed correlation; softmax over dim 1 and a
+  // transpose gives it without materialising the transposed copy.
+  const auto backward = to_flow(torch::softmax(correlation, 1).transpose(1, 2));
+  return torch::cat({forward, backward}, 0);  // [2B, 2, H, W]
+}
+
+torch::Tensor global_correlation_softmax_stereo(const torch::Tensor& left, const torch::Tensor& right) {
+  TORCH_CHECK(left.dim() == 4 && left.sizes() == right.sizes(),
+              "global_correlation_softmax_stereo: expected two [B, C, H, W] of one shape, got ", left.sizes(), " and ",
+              right.sizes());
+  const int64_t c = left.size(1), w = left.size(3);
+  const auto f0 = left.permute({0, 2, 3, 1});   // [B, H, W, C]
+  const auto f1 = right.permute({0, 2, 1, 3});  // [B, H, C, W]
+  auto correlation = torch::matmul(f0, f1) / std::sqrt(static_cast<double>(c));  // [B, H, W, W]
+  // A left pixel x matches right pixels x' <= x only.
+  const auto invalid = torch::ones({w, w}, left.options().dtype(torch::kBool)).triu(1);  // [W, W]
+  correlation = correlation.masked_fill(invalid, -1e9);
+  const auto prob = torch::softmax(correlation, -1);  // [B, H, W, W]
+  const auto xs = torch::arange(w, left.options());   // [W]
+  const auto correspondence = torch::matmul(prob, xs);  // [B, H, W]
+  return (xs - correspondence).unsqueeze(1);             // [B, 1, H, W]
+}
+
+}  // namespace sfvo::unimatch

@@ -1,0 +1,94 @@
+// Behaviour at input sizes other than the fixtures', with the fixture weights.
+#include <catch2/catch.hpp>
+
+#include "sfvo/checkpoint/load_into.h"
+#include "sfvo/checkpoint/state_dict.h"
+#include "sfvo/core/npy.h"
+#include "sfvo/model/unimatch/unimatch.h"
+#include "tests/support.h"
+
+namespace {
+
+sfvo::unimatch::UniMatch fixture_model(sfvo::unimatch::Task task) {
+  sfvo::unimatch::UniMatchOptions options;
+  options.task = task;
+  sfvo::unimatch::UniMatch model(options);
+  const auto path = sfvo::test::shared_path("fixtures/unimatch/" + sfvo::unimatch::to_string(task) + "/checkpoint.pth");
+  sfvo::checkpoint::load_into(*model, sfvo::checkpoint::load_state_dict(path), path);
+  model->eval();
+  return model;
+}
+
+// Smooth random texture in [0, 255]: noise blurred so that 1/8-resolution features can localise it.
+torch::Tensor texture(int64_t h, int64_t w, int64_t seed) {
+  torch::manual_seed(seed);
+  auto noise = torch::rand({1, 3, h / 4, w / 4});
+  namespace F = torch::nn::functional;
+  return F::interpolate(noise, F::InterpolateFuncOptions().size(std::vector<int64_t>{h, w}).mode(torch::kBilinear).align_corners(false)) * 255;
+}
+
+}  // namespace
+
+TEST_CASE("outputs have the documented shapes at sizes other than the fixtures'", "[model][unimatch][sizes]") {
+  torch::NoGradGuard no_grad;
+  auto flow = fixture_model(sfvo::unimatch::Task::kFlow);
+  auto stereo = fixture_model(sfvo::unimatch::Task::kStereo);
+  for (auto [h, w] : std::vector<std::pair<int64_t, int64_t>>{{48, 112}, {96, 64}, {32, 32}}) {
+    CAPTURE(h, w);
+    const auto a = texture(h, w, 1), b = texture(h, w, 2);
+    sfvo::unimatch::MatchRequest bidir;
+    bidir.bidirectional = true;
+    const auto f = flow->forward(a, b, bidir);
+    CHECK(f.feature0.sizes() == torch::IntArrayRef({1, 128, h / 8, w / 8}));
+    CHECK(f.propagated.sizes() == torch::IntArrayRef({2, 2, h / 8, w / 8}));
+    CHECK(f.full_res.sizes() == torch::IntArrayRef({2, 2, h, w}));
+    const auto s = stereo->forward(sfvo::unimatch::normalize_imagenet(a), sfvo::unimatch::normalize_imagenet(b));
+    CHECK(s.propagated.sizes() == torch::IntArrayRef({1, 1, h / 8, w / 8}));
+    CHECK(s.full_res.sizes() == torch::IntArrayRef({1, 1, h, w}));
+    CHECK(s.matching.min().item<float>() >= 0.0f);
+    CHECK(torch::isfinite(f.full_res).all().item<bool>());
+    CHECK(torch::isfinite(s.full_res).all().item<bool>());
+  }
+}
+
+TEST_CASE("sizes not divisible by 8 * attn_splits are rejected with the size in the message", "[model][unimatch][sizes]") {
+  auto flow = fixture_model(sfvo::unimatch::Task::kFlow);
+  const auto a = torch::zeros({1, 3, 40, 64});
+  CHECK_THROWS_WITH(flow->forward(a, a), Catch::Contains("divisible by 16") && Catch::Contains("40x64"));
+}
+
+TEST_CASE("identical images give near-zero flow in both directions", "[model][unimatch][sizes]") {
+  torch::NoGradGuard no_grad;
+  auto flow = fixture_model(sfvo::unimatch::Task::kFlow);
+  const auto a = texture(64, 128, 3);
+  sfvo::unimatch::MatchRequest bidir;
+  bidir.bidirectional = true;
+  const auto out = flow->forward(a, a, bidir);
+  CHECK(out.propagated.abs().max().item<float>() < 0.05f);  // 1/8 pixels
+  CHECK(out.full_res.abs().max().item<float>() < 0.5f);     // pixels
+}
+
+TEST_CASE("a horizontally shifted image gives the shift as flow and as disparity", "[model][unimatch][sizes]") {
+  torch::NoGradGuard no_grad;
+  const int64_t shift = 16;  // 2 cells at 1/8
+  const auto wide = texture(64, 160 + shift, 4);
+  using torch::indexing::Slice;
+  const auto image0 = wide.index({Slice(), Slice(), Slice(), Slice(shift, shift + 160)}).contiguous();  // x + shift
+  const auto image1 = wide.index({Slice(), Slice(), Slice(), Slice(0, 160)}).contiguous();
+  // image0(x) = image1(x + shift): flow 0 -> 1 is +shift, disparity (x_left - x_right) is -shift,
+  // so for stereo the right view is image0 and the left view image1... swap for positive disparity.
+  const auto inner = [](const torch::Tensor& field) {  // skip the border columns without a match
+    return field.index({Slice(), Slice(), Slice(2, -2), Slice(4, -4)});
+  };
+  auto flow = fixture_model(sfvo::unimatch::Task::kFlow);
+  const auto f = flow->forward(image0, image1);
+  CHECK(inner(f.full_res).select(1, 0).median().item<float>() == Approx(shift).margin(1.5));
+  CHECK(inner(f.full_res).select(1, 1).abs().median().item<float>() < 1.5f);
+
+  auto stereo = fixture_model(sfvo::unimatch::Task::kStereo);
+  // Left view = image1 content at x + shift: left(x) = wide(x + shift), right(x) = wide(x) ... a left
+  // pixel x shows wide(x + shift), found in the right view at x + shift: disparity -shift < 0. The
+  // positive-disparity pair is left = wide[0:160], right = wide[shift:shift+160].
+  const auto s = stereo->forward(sfvo::unimatch::normalize_imagenet(image1), sfvo::unimatch::normalize_imagenet(image0));
+  CHECK(inner(s.full_res).median().item<float>() == Approx(shift).margin(1.5));
+}
