@@ -3,6 +3,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <filesystem>
 
 #include "sfvo/checkpoint/load_into.h"
@@ -24,6 +28,30 @@ std::string recorded_task(const checkpoint::StateDict& state, const std::string&
   if (flow != stereo) return flow ? "flow" : "stereo";
   return "";
 }
+
+// Redirects file descriptor 2 to /dev/null for its lifetime.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(2);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
 
 }  // namespace
 
@@ -83,10 +111,15 @@ MatchResult Matcher::match(const torch::Tensor& image0, const torch::Tensor& ima
 
 torch::Tensor read_rgb_image(const std::string& path) {
   cv::Mat bgr;
-  try {
-    bgr = cv::imread(path, cv::IMREAD_COLOR);
-  } catch (const cv::Exception& error) {
-    throw_input_error(path, std::string("expected a readable image, got: ") + error.what());
+  {
+    // libpng/libjpeg print their own diagnostics on stderr for broken files; the InputError
+    // below is the one line the user should see.
+    QuietStderr quiet;
+    try {
+      bgr = cv::imread(path, cv::IMREAD_COLOR);
+    } catch (const cv::Exception& error) {
+      throw_input_error(path, std::string("expected a readable image, got: ") + error.what());
+    }
   }
   if (bgr.empty()) throw_input_error(path, "expected a readable image (PNG, JPEG, ...), got a file OpenCV cannot decode");
   cv::Mat rgb;
