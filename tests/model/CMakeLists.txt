@@ -1,6 +1,7 @@
 sfvo_add_test(test_model
   SOURCES
     test_unimatch_attention.cpp
+    test_unimatch_cuda.cpp
     test_unimatch_matcher.cpp
     test_unimatch_parity.cpp
     test_unimatch_sizes.cpp

@@ -22,12 +22,13 @@ torch::Tensor scaled_dot_product_attention(const torch::Tensor& q, const torch::
   // The fused kernel on the GPU; the CPU keeps the reference arithmetic of the official code so
   // that CPU results do not depend on the LibTorch version.
   if (q.is_cuda()) {
-    torch::Tensor expanded;
-    if (mask.defined()) {
-      const int64_t g = mask.size(0);
-      expanded = mask.to(q.scalar_type()).unsqueeze(0).expand({n / g, g, lq, lk}).reshape({n, lq, lk});
-    }
-    return at::scaled_dot_product_attention(q, k, v, expanded);
+    if (!mask.defined()) return at::scaled_dot_product_attention(q, k, v);
+    // Windows as heads: [N/G, G, L, C] with the [1, G, Lq, Lk] mask broadcast over the batch,
+    // instead of materialising an [N, Lq, Lk] copy of the mask.
+    const int64_t g = mask.size(0);
+    auto heads = [&](const torch::Tensor& x) { return x.view({n / g, g, x.size(1), x.size(2)}); };
+    return at::scaled_dot_product_attention(heads(q), heads(k), heads(v), mask.to(q.scalar_type()).unsqueeze(0))
+        .view({n, lq, v.size(2)});
   }
 #endif
   auto scores = torch::bmm(q, k.transpose(1, 2)) / std::sqrt(static_cast<double>(q.size(2)));  // [N, Lq, Lk]
@@ -36,6 +37,26 @@ torch::Tensor scaled_dot_product_attention(const torch::Tensor& q, const torch::
     scores = (scores.view({n / g, g, lq, lk}) + mask).view({n, lq, lk});
   }
   return torch::bmm(torch::softmax(scores, -1), v);  // [N, Lq, C]
+}
+
+bool fused_attention_available(const torch::Tensor& x) { return compat::kHasScaledDotProductAttention && x.is_cuda(); }
+
+torch::Tensor fused_attention_values(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                     bool causal) {
+  TORCH_CHECK(q.dim() == 3 && k.dim() == 3 && v.dim() == 3 && q.size(0) == k.size(0) && k.size(0) == v.size(0) &&
+                  q.size(2) == k.size(2) && k.size(1) == v.size(1),
+              "fused_attention_values: expected q [N, Lq, C], k [N, Lk, C], v [N, Lk, D], got ", q.sizes(), ", ",
+              k.sizes(), ", ", v.sizes());
+#if SFVO_TORCH_AT_LEAST(2, 0)
+  TORCH_CHECK(q.is_cuda(), "fused_attention_values: expected CUDA tensors, got ", q.device());
+  // The fused kernels want value widths in multiples of 8; zero columns do not change the others.
+  const int64_t d = v.size(2), padded = (d + 7) / 8 * 8;
+  namespace F = torch::nn::functional;
+  const auto v_padded = d == padded ? v : F::pad(v, F::PadFuncOptions({0, padded - d}));
+  return at::scaled_dot_product_attention(q, k, v_padded, {}, 0.0, causal).narrow(2, 0, d);
+#else
+  TORCH_CHECK(false, "fused_attention_values: needs LibTorch >= 2.0, got ", compat::torch_version());
+#endif
 }
 
 torch::Tensor WindowLayout::partition(const torch::Tensor& tokens) const {

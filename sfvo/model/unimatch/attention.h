@@ -11,6 +11,16 @@ namespace sfvo::unimatch {
 torch::Tensor scaled_dot_product_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                            const torch::Tensor& mask = {});
 
+/// True where fused_attention_values runs: a CUDA tensor and LibTorch >= 2.0.
+bool fused_attention_available(const torch::Tensor& x);
+
+/// softmax(q k^T / sqrt(C)) v by the fused CUDA kernel, for values of any width (flow vectors,
+/// disparities, pixel coordinates) without materialising the [Lq, Lk] probabilities. With
+/// `causal`, query i sees keys j <= i only. Shapes: q [N, Lq, C], k [N, Lk, C], v [N, Lk, D] ->
+/// [N, Lq, D]. Throws unless fused_attention_available(q).
+torch::Tensor fused_attention_values(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                     bool causal = false);
+
 /// Token layout of split-window attention: the [B, H, W, C] map cyclically shifted by
 /// (-shift_h, -shift_w) (Swin) and cut into splits x splits windows.
 struct WindowLayout {

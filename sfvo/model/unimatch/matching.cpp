@@ -1,6 +1,10 @@
 #include "sfvo/model/unimatch/matching.h"
 
 #include <cmath>
+#include <limits>
+
+#include "sfvo/model/unimatch/attention.h"
+#include "sfvo/model/unimatch/precision.h"
 
 namespace sfvo::unimatch {
 namespace {
@@ -20,11 +24,25 @@ torch::Tensor global_correlation_softmax_flow(const torch::Tensor& feature0, con
               "global_correlation_softmax_flow: expected two [B, C, H, W] of one shape, got ", feature0.sizes(),
               " and ", feature1.sizes());
   const int64_t b = feature0.size(0), c = feature0.size(1), h = feature0.size(2), w = feature0.size(3);
+  if (fused_attention_available(feature0)) {
+    // Matching is attention with the pixel coordinates as values; the fused kernel never forms
+    // the [HW, HW] correlation. Coordinates stay float32 (see FullPrecisionScope).
+    FullPrecisionScope full_precision;
+    const auto f0 = feature0.flatten(2).transpose(1, 2).to(torch::kFloat32);  // [B, HW, C]
+    const auto f1 = feature1.flatten(2).transpose(1, 2).to(torch::kFloat32);  // [B, HW, C]
+    const auto grid = pixel_grid(h, w, f0.options());                           // [HW, 2]
+    const auto values = grid.unsqueeze(0).expand({b, h * w, 2});
+    auto to_flow = [&](const torch::Tensor& match) { return (match - grid).transpose(1, 2).reshape({b, 2, h, w}); };
+    const auto forward = to_flow(fused_attention_values(f0, f1, values));
+    if (!bidirectional) return forward;
+    return torch::cat({forward, to_flow(fused_attention_values(f1, f0, values))}, 0);  // [2B, 2, H, W]
+  }
   const auto f0 = feature0.flatten(2).transpose(1, 2);                                            // [B, HW, C]
   const auto f1 = feature1.flatten(2);                                                            // [B, C, HW]
   const auto correlation = torch::bmm(f0, f1) / std::sqrt(static_cast<double>(c));               // [B, HW, HW]
-  const auto grid = pixel_grid(h, w, feature0.options());                                         // [HW, 2]
   auto to_flow = [&](const torch::Tensor& prob) {  // [B, HW, HW] rows sum to 1 -> [B, 2, H, W]
+    FullPrecisionScope full_precision;
+    const auto grid = pixel_grid(h, w, prob.options());  // [HW, 2]
     return (torch::matmul(prob, grid) - grid).transpose(1, 2).reshape({b, 2, h, w});
   };
   const auto forward = to_flow(torch::softmax(correlation, -1));
@@ -40,14 +58,27 @@ torch::Tensor global_correlation_softmax_stereo(const torch::Tensor& left, const
               "global_correlation_softmax_stereo: expected two [B, C, H, W] of one shape, got ", left.sizes(), " and ",
               right.sizes());
   const int64_t c = left.size(1), w = left.size(3);
+  if (fused_attention_available(left)) {
+    // Row-wise attention with x coordinates as values; "causal" keeps matches x' <= x.
+    FullPrecisionScope full_precision;
+    const int64_t b = left.size(0), h = left.size(2);
+    const auto f0 = left.permute({0, 2, 3, 1}).reshape({b * h, w, c}).to(torch::kFloat32);   // [B*H, W, C]
+    const auto f1 = right.permute({0, 2, 3, 1}).reshape({b * h, w, c}).to(torch::kFloat32);  // [B*H, W, C]
+    const auto xs = torch::arange(w, f0.options());                                           // [W]
+    const auto match = fused_attention_values(f0, f1, xs.view({1, w, 1}).expand({b * h, w, 1}), true);
+    return (xs - match.view({b, h, w})).unsqueeze(1);  // [B, 1, H, W]
+  }
   const auto f0 = left.permute({0, 2, 3, 1});   // [B, H, W, C]
   const auto f1 = right.permute({0, 2, 1, 3});  // [B, H, C, W]
   auto correlation = torch::matmul(f0, f1) / std::sqrt(static_cast<double>(c));  // [B, H, W, W]
   // A left pixel x matches right pixels x' <= x only.
   const auto invalid = torch::ones({w, w}, left.options().dtype(torch::kBool)).triu(1);  // [W, W]
-  correlation = correlation.masked_fill(invalid, -1e9);
+  // -inf rather than upstream's -1e9 (same softmax in float32) so that fp16 autocast cannot overflow;
+  // every row keeps its diagonal, so no row is all -inf.
+  correlation = correlation.masked_fill(invalid, -std::numeric_limits<float>::infinity());
   const auto prob = torch::softmax(correlation, -1);  // [B, H, W, W]
-  const auto xs = torch::arange(w, left.options());   // [W]
+  FullPrecisionScope full_precision;
+  const auto xs = torch::arange(w, prob.options());   // [W]
   const auto correspondence = torch::matmul(prob, xs);  // [B, H, W]
   return (xs - correspondence).unsqueeze(1);             // [B, 1, H, W]
 }

@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include "sfvo/model/unimatch/attention.h"
+#include "sfvo/model/unimatch/precision.h"
+
 namespace sfvo::unimatch {
 
 SelfAttnPropagationImpl::SelfAttnPropagationImpl(int64_t in_channels) {
@@ -19,8 +22,15 @@ torch::Tensor SelfAttnPropagationImpl::forward(const torch::Tensor& feature, con
   const auto query = q_proj->forward(feature.flatten(2).transpose(1, 2));  // [B, HW, C]
   const auto key = k_proj->forward(query);                                  // [B, HW, C] (sic, see header)
   const auto value = flow.flatten(2).transpose(1, 2);                       // [B, HW, D]
+  if (fused_attention_available(query)) {
+    FullPrecisionScope full_precision;  // flow values must not round to bf16
+    const auto out = fused_attention_values(query.to(torch::kFloat32), key.to(torch::kFloat32), value.to(torch::kFloat32));
+    return out.transpose(1, 2).reshape({b, d, h, w});
+  }
   const auto scores = torch::bmm(query, key.transpose(1, 2)) / std::sqrt(static_cast<double>(c));  // [B, HW, HW]
-  const auto out = torch::bmm(torch::softmax(scores, -1), value);                                   // [B, HW, D]
+  const auto prob = torch::softmax(scores, -1);  // [B, HW, HW]
+  FullPrecisionScope full_precision;              // the weighted mean of flow values stays exact
+  const auto out = torch::bmm(prob, value.to(prob.scalar_type()));  // [B, HW, D]
   return out.transpose(1, 2).reshape({b, d, h, w});
 }
 
