@@ -68,6 +68,15 @@ TEST_CASE("identical images give near-zero flow in both directions", "[model][un
   CHECK(out.full_res.abs().max().item<float>() < 0.5f);     // pixels
 }
 
+TEST_CASE("identical stereo images give near-zero disparity", "[model][unimatch][sizes]") {
+  torch::NoGradGuard no_grad;
+  auto stereo = fixture_model(sfvo::unimatch::Task::kStereo);
+  const auto a = sfvo::unimatch::normalize_imagenet(texture(64, 128, 3));
+  const auto out = stereo->forward(a, a);
+  CHECK(out.matching.abs().max().item<float>() < 0.05f);  // 1/8 pixels
+  CHECK(out.full_res.abs().max().item<float>() < 0.5f);   // pixels
+}
+
 TEST_CASE("a horizontally shifted image gives the shift as flow and as disparity", "[model][unimatch][sizes]") {
   torch::NoGradGuard no_grad;
   const int64_t shift = 16;  // 2 cells at 1/8
