@@ -103,3 +103,23 @@ TEST_CASE("a horizontally shifted image gives the shift as flow and as disparity
   CHECK(inner(s.matching).median().item<float>() == Approx(shift / 8.0).margin(0.2));
   CHECK(inner(s.full_res).median().item<float>() > 0.0f);
 }
+
+TEST_CASE("a loss on the 1/8 output and the features back-propagates finite gradients to every stage",
+          "[model][unimatch]") {
+  auto flow = fixture_model(sfvo::unimatch::Task::kFlow);
+  flow->train();
+  sfvo::unimatch::MatchRequest request;
+  request.bidirectional = true;
+  request.full_resolution = false;
+  const auto out = flow->forward(texture(32, 48, 6), texture(32, 48, 7), request);
+  (out.propagated.abs().mean() + out.feature0.pow(2).mean()).backward();
+  for (const std::string name : {"backbone.conv1.weight", "transformer.layers.5.cross_attn_ffn.mlp.2.weight",
+                                 "feature_flow_attn.k_proj.weight"}) {
+    CAPTURE(name);
+    const auto& grad = flow->named_parameters()[name].grad();
+    REQUIRE(grad.defined());
+    CHECK(torch::isfinite(grad).all().item<bool>());
+    CHECK(grad.abs().sum().item<double>() > 0.0);
+  }
+  CHECK_FALSE(flow->named_parameters()["upsampler.0.weight"].grad().defined());  // not on this path
+}

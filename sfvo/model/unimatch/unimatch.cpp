@@ -72,7 +72,9 @@ MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tens
     out.matching = global_correlation_softmax_stereo(out.feature0, out.feature1).clamp_min(0);
     query_features = out.feature0;
   }
-  out.propagated = feature_flow_attn->forward(query_features, out.matching);
+  // Upstream propagates a detached copy of the matching output: its gradients reach the matching
+  // only through the features, and the released weights were trained that way.
+  out.propagated = feature_flow_attn->forward(query_features, out.matching.detach());
 
   if (request.full_resolution) {
     const int64_t factor = options_.upsample_factor;
