@@ -56,7 +56,7 @@ TEST_CASE("split-window attention matches its brute-force definition on non-squa
       const auto v = torch::randn({1, h * w, 8}, torch::kFloat64);
       const WindowLayout layout{h, w, splits, shifted};
       const auto mask = shifted ? sfvo::unimatch::shifted_window_mask(layout, torch::kCPU).to(torch::kFloat64) : torch::Tensor();
-      const auto windows = sfvo::unimatch::scaled_dot_product_attention(layout.partition(q), layout.partition(k),
+      const auto windows = sfvo::unimatch::single_head_attention(layout.partition(q), layout.partition(k),
                                                                          layout.partition(v), mask);
       const auto ours = layout.merge(windows);
       CHECK(sfvo::test::max_abs_diff(ours, brute_force_window_attention(q, k, v, h, w, splits, shifted)) < 1e-10);

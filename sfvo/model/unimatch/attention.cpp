@@ -6,23 +6,24 @@
 
 namespace sfvo::unimatch {
 
-torch::Tensor scaled_dot_product_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                            const torch::Tensor& mask) {
   TORCH_CHECK(q.dim() == 3 && k.dim() == 3 && v.dim() == 3 && q.size(0) == k.size(0) && k.sizes() == v.sizes() &&
                   q.size(2) == k.size(2),
-              "scaled_dot_product_attention: expected q [N, Lq, C], k = v [N, Lk, C], got ", q.sizes(), ", ",
+              "single_head_attention: expected q [N, Lq, C], k = v [N, Lk, C], got ", q.sizes(), ", ",
               k.sizes(), ", ", v.sizes());
   const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1);
   if (mask.defined()) {
     TORCH_CHECK(mask.dim() == 3 && n % mask.size(0) == 0 && mask.size(1) == lq && mask.size(2) == lk,
-                "scaled_dot_product_attention: expected mask [G, ", lq, ", ", lk, "] with N = ", n,
+                "single_head_attention: expected mask [G, ", lq, ", ", lk, "] with N = ", n,
                 " divisible by G, got ", mask.sizes());
   }
 #if SFVO_TORCH_AT_LEAST(2, 0)
   // The fused kernel on the GPU; the CPU keeps the reference arithmetic of the official code so
   // that CPU results do not depend on the LibTorch version.
   if (q.is_cuda()) {
-    if (!mask.defined()) return at::scaled_dot_product_attention(q, k, v);
+    // The fused kernels take [N, heads, L, E] only (3-D input falls back to the unfused math).
+    if (!mask.defined()) return at::scaled_dot_product_attention(q.unsqueeze(1), k.unsqueeze(1), v.unsqueeze(1)).squeeze(1);
     // Windows as heads: [N/G, G, L, C] with the [1, G, Lq, Lk] mask broadcast over the batch,
     // instead of materialising an [N, Lq, Lk] copy of the mask.
     const int64_t g = mask.size(0);
@@ -53,7 +54,10 @@ torch::Tensor fused_attention_values(const torch::Tensor& q, const torch::Tensor
   const int64_t d = v.size(2), padded = (d + 7) / 8 * 8;
   namespace F = torch::nn::functional;
   const auto v_padded = d == padded ? v : F::pad(v, F::PadFuncOptions({0, padded - d}));
-  return at::scaled_dot_product_attention(q, k, v_padded, {}, 0.0, causal).narrow(2, 0, d);
+  // [N, 1, L, E]: the fused kernels take 4-D input only.
+  return at::scaled_dot_product_attention(q.unsqueeze(1), k.unsqueeze(1), v_padded.unsqueeze(1), {}, 0.0, causal)
+      .squeeze(1)
+      .narrow(2, 0, d);
 #else
   TORCH_CHECK(false, "fused_attention_values: needs LibTorch >= 2.0, got ", compat::torch_version());
 #endif

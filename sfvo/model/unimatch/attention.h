@@ -8,7 +8,7 @@ namespace sfvo::unimatch {
 /// mask broadcast over the leading batch dimension.
 /// Shapes: q [N, Lq, C], k, v [N, Lk, C]; mask [G, Lq, Lk] with N % G == 0 (window n uses mask n % G)
 /// or undefined; returns [N, Lq, C].
-torch::Tensor scaled_dot_product_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                            const torch::Tensor& mask = {});
 
 /// True where fused_attention_values runs: a CUDA tensor and LibTorch >= 2.0.

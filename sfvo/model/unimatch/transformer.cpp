@@ -29,7 +29,7 @@ torch::Tensor TransformerLayerImpl::attend(const torch::Tensor& source, const to
       // instead of to q, k and v separately.
       const auto src = spec.layout.partition(source);              // [B*K*K, Lw, C]
       const auto tgt = self ? src : spec.layout.partition(target);  // [B*K*K, Lw, C]
-      const auto out = scaled_dot_product_attention(q_proj->forward(src), k_proj->forward(tgt), v_proj->forward(tgt),
+      const auto out = single_head_attention(q_proj->forward(src), k_proj->forward(tgt), v_proj->forward(tgt),
                                                     spec.layout.shifted ? spec.shift_mask : torch::Tensor());
       return spec.layout.merge(out);  // [B, H*W, C]
     }
@@ -38,12 +38,12 @@ torch::Tensor TransformerLayerImpl::attend(const torch::Tensor& source, const to
       const auto q = q_proj->forward(source).view({b * h, w, c});  // [B*H, W, C]
       const auto k = k_proj->forward(tgt).view({b * h, w, c});
       const auto v = v_proj->forward(tgt).view({b * h, w, c});
-      return scaled_dot_product_attention(q, k, v).view({b, h * w, c});
+      return single_head_attention(q, k, v).view({b, h * w, c});
     }
     case AttentionKind::kFull2d:
     default: {
       const auto& tgt = self ? source : target;
-      return scaled_dot_product_attention(q_proj->forward(source), k_proj->forward(tgt), v_proj->forward(tgt));
+      return single_head_attention(q_proj->forward(source), k_proj->forward(tgt), v_proj->forward(tgt));
     }
   }
 }

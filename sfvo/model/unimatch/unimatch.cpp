@@ -72,8 +72,8 @@ MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tens
     out.matching = global_correlation_softmax_stereo(out.feature0, out.feature1).clamp_min(0);
     query_features = out.feature0;
   }
-  // Upstream propagates a detached copy of the matching output: its gradients reach the matching
-  // only through the features, and the released weights were trained that way.
+  // Upstream propagates a detached copy of the matching output (the propagation's gradient reaches
+  // the features through its attention weights only); the released weights were trained so.
   out.propagated = feature_flow_attn->forward(query_features, out.matching.detach());
 
   if (request.full_resolution) {
