@@ -13,3 +13,14 @@ add_executable(fuzz_checkpoint_pickle
 target_link_libraries(fuzz_checkpoint_pickle PRIVATE sfvo_options sfvo_torch)
 target_compile_options(fuzz_checkpoint_pickle PRIVATE -fsanitize=fuzzer,address -g -O1)
 target_link_options(fuzz_checkpoint_pickle PRIVATE -fsanitize=fuzzer,address)
+
+add_executable(fuzz_checkpoint_archive
+  fuzz_checkpoint_archive.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/checkpoint/pickle.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/checkpoint/state_dict.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/checkpoint/tensor_records.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/core/atomic_file.cpp
+  ${PROJECT_SOURCE_DIR}/sfvo/core/error.cpp)
+target_link_libraries(fuzz_checkpoint_archive PRIVATE sfvo_options sfvo_torch)
+target_compile_options(fuzz_checkpoint_archive PRIVATE -fsanitize=fuzzer,address -g -O1)
+target_link_options(fuzz_checkpoint_archive PRIVATE -fsanitize=fuzzer,address)

@@ -3,6 +3,8 @@
 #include <caffe2/serialize/inline_container.h>
 
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <sstream>
 
 #include "sfvo/checkpoint/pickle.h"
@@ -109,15 +111,6 @@ void flatten_archive(torch::serialize::InputArchive& archive, const std::string&
   }
 }
 
-StateDict load_sfvo(const std::string& path) {
-  torch::serialize::InputArchive archive;
-  archive.load_from(path, torch::kCPU);
-  StateDict state;
-  state.format = "sfvo";
-  flatten_archive(archive, "", state);
-  return state;
-}
-
 }  // namespace
 
 const torch::Tensor* StateDict::find(const std::string& name) const {
@@ -126,8 +119,13 @@ const torch::Tensor* StateDict::find(const std::string& name) const {
   return nullptr;
 }
 
-StateDict load_state_dict(const std::string& path) {
-  const std::string magic = read_magic(path);
+namespace {
+
+// Format detection and the error mapping shared by the file and memory entry points. `open`
+// makes a reader; `load_archive` reads an SFVO (TorchScript) archive.
+StateDict load_detected(const std::string& magic, const std::string& path,
+                        const std::function<std::unique_ptr<caffe2::serialize::PyTorchStreamReader>()>& open,
+                        const std::function<void(torch::serialize::InputArchive&)>& load_archive) {
   if (magic.size() >= 2 && static_cast<unsigned char>(magic[0]) == 0x80 && magic[1] == 0x02) {
     throw_input_error(path, "expected a zip checkpoint (torch.save of PyTorch >= 1.6), got the legacy torch.save "
                             "format; re-save it with a current PyTorch");
@@ -136,11 +134,18 @@ StateDict load_state_dict(const std::string& path) {
     throw_input_error(path, "expected a checkpoint (a torch.save or SFVO zip archive), got a file that is not a zip archive");
   }
   try {
-    caffe2::serialize::PyTorchStreamReader reader(path);
+    const auto reader = open();
     // A TorchScript archive (what torch::serialize writes) has constants.pkl and code/; torch.save does not.
-    if (reader.hasRecord("constants.pkl")) return load_sfvo(path);
-    if (!reader.hasRecord("data.pkl")) throw_input_error(path, "expected a data.pkl record in the checkpoint, got none");
-    return load_torch_save(reader, path);
+    if (reader->hasRecord("constants.pkl")) {
+      torch::serialize::InputArchive archive;
+      load_archive(archive);
+      StateDict state;
+      state.format = "sfvo";
+      flatten_archive(archive, "", state);
+      return state;
+    }
+    if (!reader->hasRecord("data.pkl")) throw_input_error(path, "expected a data.pkl record in the checkpoint, got none");
+    return load_torch_save(*reader, path);
   } catch (const InputError&) {
     throw;
   } catch (const c10::Error& error) {
@@ -148,6 +153,24 @@ StateDict load_state_dict(const std::string& path) {
   } catch (const std::bad_alloc&) {
     throw_input_error(path, "expected a checkpoint whose records fit in memory, got a record size that does not");
   }
+}
+
+}  // namespace
+
+StateDict load_state_dict(const std::string& path) {
+  return load_detected(
+      read_magic(path), path, [&] { return std::make_unique<caffe2::serialize::PyTorchStreamReader>(path); },
+      [&](torch::serialize::InputArchive& archive) { archive.load_from(path, torch::kCPU); });
+}
+
+StateDict load_state_dict_from_memory(const std::string& bytes, const std::string& source) {
+  std::istringstream stream(bytes);
+  return load_detected(
+      bytes.substr(0, 4), source, [&] { return std::make_unique<caffe2::serialize::PyTorchStreamReader>(&stream); },
+      [&](torch::serialize::InputArchive& archive) {
+        std::istringstream copy(bytes);
+        archive.load_from(copy, torch::kCPU);
+      });
 }
 
 void save_state_dict(const std::string& path, const StateDict& state) {

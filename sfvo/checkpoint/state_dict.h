@@ -31,6 +31,9 @@ struct StateDict {
 /// (pre-1.6) torch.save files, truncated or corrupted archives and non-tensor state-dict entries.
 StateDict load_state_dict(const std::string& path);
 
+/// load_state_dict for a checkpoint held in memory; `source` names it in errors.
+StateDict load_state_dict_from_memory(const std::string& bytes, const std::string& source);
+
 /// Writes `state` (plus its metadata) in the SFVO format, atomically. Tensors may be on any device.
 void save_state_dict(const std::string& path, const StateDict& state);
 

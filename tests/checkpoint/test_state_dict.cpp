@@ -140,3 +140,13 @@ TEST_CASE("strict loading names the missing, unexpected and mis-shaped keys", "[
   CHECK(report.unexpected == std::vector<std::string>{"extra.weight"});
   CHECK(report.mismatched.size() == 1);
 }
+
+TEST_CASE("a checkpoint held in memory loads like the file, and a truncated one names its source", "[checkpoint]") {
+  const auto bytes = read_file(fixture_checkpoint());
+  const auto state = sfvo::checkpoint::load_state_dict_from_memory(bytes, "download.pth");
+  const auto reference = sfvo::checkpoint::load_state_dict(fixture_checkpoint());
+  REQUIRE(state.entries.size() == reference.entries.size());
+  CHECK(torch::equal(state.entries.back().second, reference.entries.back().second));
+  CHECK_THROWS_WITH(sfvo::checkpoint::load_state_dict_from_memory(bytes.substr(0, bytes.size() / 3), "download.pth"),
+                    Catch::Contains("download.pth"));
+}
