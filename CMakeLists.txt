@@ -8,6 +8,7 @@ option(SFVO_BUILD_TOOLS "Build the command line programs" ON)
 # Only core, geometry and the solver, with LibTorch, cxxopts and Catch2 alone: the GPU machine's
 # first check (tools/gpu/solver_check.sh), before the full GPU build has its OpenCV.
 option(SFVO_SOLVER_ONLY "Build only the libraries that need no OpenCV" OFF)
+option(SFVO_BUILD_FUZZERS "Build the libFuzzer targets (clang only; not part of CI)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
@@ -19,6 +20,8 @@ add_subdirectory(sfvo/core)
 add_subdirectory(sfvo/geometry)
 add_subdirectory(sfvo/solver)
 if(NOT SFVO_SOLVER_ONLY)
+  add_subdirectory(sfvo/checkpoint)
+  add_subdirectory(sfvo/model/unimatch)
   add_subdirectory(sfvo/dataset)
   add_subdirectory(sfvo/eval)
   add_subdirectory(sfvo/loss)
@@ -26,6 +29,10 @@ endif()
 
 if(SFVO_BUILD_TOOLS)
   add_subdirectory(tools)
+endif()
+
+if(SFVO_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(SFVO_BUILD_TESTS)

@@ -1,8 +1,12 @@
-sfvo_add_executable(sfvo_bench
-  SOURCES
-    main.cpp
-    bench_pnp.cpp
-  DEPS sfvo::solver sfvo::geometry sfvo::core cxxopts::cxxopts ${OpenCV_LIBS})
+set(_bench_sources main.cpp bench_pnp.cpp)
 if(NOT SFVO_SOLVER_ONLY)
-  target_compile_definitions(sfvo_bench PRIVATE SFVO_HAVE_OPENCV=1)
+  list(APPEND _bench_sources bench_match.cpp)
+endif()
+sfvo_add_executable(sfvo_bench SOURCES ${_bench_sources} DEPS sfvo::solver sfvo::geometry sfvo::core cxxopts::cxxopts)
+if(NOT SFVO_SOLVER_ONLY)
+  target_link_libraries(sfvo_bench PRIVATE sfvo::unimatch sfvo::checkpoint ${OpenCV_LIBS})
+  target_compile_definitions(sfvo_bench PRIVATE SFVO_FULL_BUILD=1)
+endif()
+if(SFVO_TORCH_HAS_CUDA)
+  target_compile_definitions(sfvo_bench PRIVATE SFVO_BENCH_CUDA_STATS)
 endif()

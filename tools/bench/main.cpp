@@ -11,6 +11,9 @@
 int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(int, char**)>> benchmarks = {
       {"pnp", sfvo::bench::run_pnp},
+#ifdef SFVO_FULL_BUILD
+      {"match", sfvo::bench::run_match},
+#endif
   };
   auto usage = [&] {
     std::fprintf(stderr, "usage: sfvo_bench <benchmark> [--help]; benchmarks:");
