@@ -3,6 +3,7 @@
 
 #include "sfvo/checkpoint/load_into.h"
 #include "sfvo/checkpoint/state_dict.h"
+#include "sfvo/core/error.h"
 #include "sfvo/core/npy.h"
 #include "sfvo/model/unimatch/unimatch.h"
 #include "tests/support.h"
@@ -122,4 +123,31 @@ TEST_CASE("a loss on the 1/8 output and the features back-propagates finite grad
     CHECK(grad.abs().sum().item<double>() > 0.0);
   }
   CHECK_FALSE(flow->named_parameters()["upsampler.0.weight"].grad().defined());  // not on this path
+}
+
+TEST_CASE("options validation names every violated field at once", "[model][unimatch]") {
+  sfvo::unimatch::UniMatchOptions options;
+  options.num_head = 2;
+  options.attn_splits = 0;
+  options.upsample_factor = 4;
+  CHECK_THROWS_WITH(options.validate(), Catch::Contains("UniMatchOptions.num_head = 2 violates == 1") &&
+                                            Catch::Contains("UniMatchOptions.attn_splits = 0") &&
+                                            Catch::Contains("UniMatchOptions.upsample_factor = 4"));
+  CHECK_THROWS_AS(sfvo::unimatch::UniMatch(options), sfvo::InputError);
+  CHECK_NOTHROW(sfvo::unimatch::UniMatchOptions{}.validate());
+}
+
+TEST_CASE("a model without the upsampler has no upsampler keys and gives 1/8 outputs only", "[model][unimatch]") {
+  sfvo::unimatch::UniMatchOptions options;
+  options.with_upsampler = false;
+  sfvo::unimatch::UniMatch model(options);
+  for (const auto& item : model->named_parameters()) CHECK(item.key().rfind("upsampler.", 0) != 0);
+  torch::NoGradGuard no_grad;
+  const auto a = texture(32, 32, 8);
+  sfvo::unimatch::MatchRequest request;
+  request.full_resolution = false;
+  const auto out = model->forward(a, a, request);
+  CHECK(out.propagated.sizes() == torch::IntArrayRef({1, 2, 4, 4}));
+  CHECK_FALSE(out.full_res.defined());
+  CHECK_THROWS(model->forward(a, a));  // full resolution requested by default
 }
