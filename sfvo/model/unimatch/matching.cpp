@@ -28,8 +28,9 @@ torch::Tensor global_correlation_softmax_flow(const torch::Tensor& feature0, con
     // Matching is attention with the pixel coordinates as values; the fused kernel never forms
     // the [HW, HW] correlation. Coordinates stay float32 (see FullPrecisionScope).
     FullPrecisionScope full_precision;
-    const auto f0 = feature0.flatten(2).transpose(1, 2).to(torch::kFloat32);  // [B, HW, C]
-    const auto f1 = feature1.flatten(2).transpose(1, 2).to(torch::kFloat32);  // [B, HW, C]
+    // Contiguous channels: the fused kernels need a unit stride on the last dimension.
+    const auto f0 = feature0.flatten(2).transpose(1, 2).to(torch::kFloat32).contiguous();  // [B, HW, C]
+    const auto f1 = feature1.flatten(2).transpose(1, 2).to(torch::kFloat32).contiguous();  // [B, HW, C]
     const auto grid = pixel_grid(h, w, f0.options());                           // [HW, 2]
     const auto values = grid.unsqueeze(0).expand({b, h * w, 2});
     auto to_flow = [&](const torch::Tensor& match) { return (match - grid).transpose(1, 2).reshape({b, 2, h, w}); };
