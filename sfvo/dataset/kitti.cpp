@@ -185,7 +185,7 @@ Eigen::Isometry3d KittiSequence::T_w_c(size_t i) const {
   return T_w_c_[i];
 }
 
-DenseGroundTruth KittiSequence::dense_ground_truth(size_t i) const {
+DenseGroundTruth KittiSequence::dense_ground_truth(size_t i, unsigned fields) const {
   DenseGroundTruth gt;
   // The synthetic ground truth belongs to cam2, so the gray pair has none.
   if (which_ != KittiCamera::kColor) return gt;
@@ -201,11 +201,13 @@ DenseGroundTruth KittiSequence::dense_ground_truth(size_t i) const {
     }
     return field;
   };
-  gt.disparity = load("disp_2", ".png", read_disparity_png);
-  gt.flow_fw = load("flow_fw", ".png", read_flow_png);
-  gt.flow_bw = load("flow_bw", ".png", read_flow_png);
-  gt.depth = load("depth_2", ".npy", read_depth);
-  if (!gt.depth) gt.depth = load("depth_2", ".pfm", read_depth);
+  if (fields & DenseGroundTruth::kDisparity) gt.disparity = load("disp_2", ".png", read_disparity_png);
+  if (fields & DenseGroundTruth::kFlowForward) gt.flow_fw = load("flow_fw", ".png", read_flow_png);
+  if (fields & DenseGroundTruth::kFlowBackward) gt.flow_bw = load("flow_bw", ".png", read_flow_png);
+  if (fields & DenseGroundTruth::kDepth) {
+    gt.depth = load("depth_2", ".npy", read_depth);
+    if (!gt.depth) gt.depth = load("depth_2", ".pfm", read_depth);
+  }
   return gt;
 }
 

@@ -58,7 +58,7 @@ class KittiSequence : public StereoSequence {
   int64_t timestamp_ns(size_t i) const override;
   bool has_ground_truth(size_t i) const override { return i < T_w_c_.size(); }
   Eigen::Isometry3d T_w_c(size_t i) const override;
-  DenseGroundTruth dense_ground_truth(size_t i) const override;
+  DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const override;
 
   const KittiCalibration& calibration() const { return calibration_; }
   /// The image file of frame i (left or right).

@@ -170,12 +170,15 @@ StereoPairSample StereoPairDataset::get(size_t k, uint64_t seed) const {
       *values = field_tensor(v);
       *valid = mask_tensor(apply(g, field->valid, nearest));
     };
-    const DenseGroundTruth gt = seq.dense_ground_truth(i);
+    const bool flows = options_.stride == 1;
+    const DenseGroundTruth gt = seq.dense_ground_truth(
+        i, DenseGroundTruth::kDisparity | DenseGroundTruth::kDepth | (flows ? DenseGroundTruth::kFlowForward : 0u));
     put(gt.disparity, g.sx, 1.0, &sample.disparity, &sample.disparity_valid);
     put(gt.depth, 1.0, 1.0, &sample.depth, &sample.depth_valid);
-    if (options_.stride == 1) {
+    if (flows) {
       put(gt.flow_fw, g.sx, g.sy, &sample.flow_fw, &sample.flow_fw_valid);
-      put(seq.dense_ground_truth(j).flow_bw, g.sx, g.sy, &sample.flow_bw, &sample.flow_bw_valid);
+      put(seq.dense_ground_truth(j, DenseGroundTruth::kFlowBackward).flow_bw, g.sx, g.sy, &sample.flow_bw,
+          &sample.flow_bw_valid);
     }
   }
   return sample;

@@ -27,6 +27,9 @@ struct DenseGroundTruth {
   std::optional<DenseField> flow_fw;    // CV_32FC2, to frame i + 1
   std::optional<DenseField> flow_bw;    // CV_32FC2, to frame i − 1
   std::optional<DenseField> depth;      // CV_32FC1, metres
+
+  /// Bits that select fields to read (reading a flow PNG costs as much as reading an image).
+  enum Field : unsigned { kDisparity = 1, kFlowForward = 2, kFlowBackward = 4, kDepth = 8, kAll = 15 };
 };
 
 /// A rectified stereo sequence that can be read frame by frame: the common interface of KITTI,
@@ -50,8 +53,9 @@ class StereoSequence {
   virtual bool has_ground_truth(size_t i) const = 0;
   /// Ground-truth pose of the rectified left camera; throws std::out_of_range without one.
   virtual Eigen::Isometry3d T_w_c(size_t i) const = 0;
-  /// Dense ground truth of frame i's left image (empty for datasets without it).
-  virtual DenseGroundTruth dense_ground_truth(size_t i) const { return {}; }
+  /// Dense ground truth of frame i's left image: the fields selected by `fields` (DenseGroundTruth::Field
+  /// bits) that the dataset has (all empty for datasets without it).
+  virtual DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const { return {}; }
 };
 
 }  // namespace sfvo::dataset

@@ -2,4 +2,5 @@ sfvo_add_executable(sfvo_bench
   SOURCES
     main.cpp
     bench_pnp.cpp
-  DEPS sfvo::solver sfvo::geometry sfvo::core cxxopts::cxxopts ${OpenCV_LIBS})
+    bench_loader.cpp
+  DEPS sfvo::dataset sfvo::solver sfvo::geometry sfvo::core cxxopts::cxxopts ${OpenCV_LIBS})

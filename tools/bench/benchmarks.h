@@ -5,5 +5,6 @@
 namespace sfvo::bench {
 
 int run_pnp(int argc, char** argv);
+int run_loader(int argc, char** argv);
 
 }  // namespace sfvo::bench

@@ -11,6 +11,7 @@
 int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(int, char**)>> benchmarks = {
       {"pnp", sfvo::bench::run_pnp},
+      {"loader", sfvo::bench::run_loader},
   };
   auto usage = [&] {
     std::fprintf(stderr, "usage: sfvo_bench <benchmark> [--help]; benchmarks:");

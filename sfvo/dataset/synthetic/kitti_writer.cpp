@@ -44,7 +44,7 @@ void write_row(std::ostream& out, const char* key, const Eigen::Matrix<double, 3
 Eigen::Matrix<double, 3, 4> projection(const Eigen::Matrix3d& K, const Eigen::Vector3d& centre_in_cam0) {
   Eigen::Matrix<double, 3, 4> P;
   P.leftCols<3>() = K;
-  P.col(3) = K * (-centre_in_cam0);
+  P.col(3) = K * (-centre_in_cam0) + Eigen::Vector3d::Zero();  // + 0 turns -0 into 0 in the file
   return P;
 }
 
