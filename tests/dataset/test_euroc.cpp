@@ -160,3 +160,13 @@ TEST_CASE("EuRoC rectified images have row-aligned correspondences", "[dataset][
   REQUIRE(matched > 50);
   CHECK(on_row > 0.9 * matched);
 }
+
+TEST_CASE("EuRoC images of another size than sensor.yaml name the file", "[dataset][euroc][bad-input]") {
+  const std::string root = sfvo::test::make_temp_dir("euroc_sizes");
+  fs::copy(sfvo::test::tiny_euroc().root, root, fs::copy_options::recursive);
+  const EurocSequence seq(root, "SYNTH_01");
+  const std::string victim = root + "/SYNTH_01/mav0/cam1/data/" + std::to_string(seq.timestamp_ns(4)) + ".png";
+  cv::imwrite(victim, cv::Mat(60, 94, CV_8UC1, cv::Scalar(7)));
+  CHECK_NOTHROW(seq.frame(3));
+  CHECK_THROWS_WITH(seq.frame(4), Catch::Contains(victim) && Catch::Contains("188x120") && Catch::Contains("got 94x60"));
+}

@@ -1,11 +1,15 @@
 #include "sfvo/dataset/image_io.h"
 #include "sfvo/dataset/kitti.h"
+#include "sfvo/dataset/open_sequence.h"
+#include "tests/support.h"
 #include "tests/dataset/synth_fixture.h"
 
 #include <catch2/catch.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <ctime>
 
 using sfvo::dataset::KittiCamera;
 using sfvo::dataset::KittiSequence;
@@ -182,4 +186,32 @@ TEST_CASE("synthetic KITTI poses are the generator's cam0 trajectory", "[dataset
   CHECK(step > 0.5);
   CHECK(step < 1.2);
   CHECK(gray.T_w_c(1).translation().z() > 0.5);
+}
+
+TEST_CASE("open_sequence picks the gray KITTI pair when image_0 exists and colour on request", "[dataset][kitti]") {
+  const auto& tiny = sfvo::test::tiny_kitti();
+  const auto gray = sfvo::dataset::open_sequence("kitti", tiny.root, "00");
+  const auto colour = sfvo::dataset::open_sequence("kitti-color", tiny.root, "00");
+  CHECK(gray->frame(0).left.type() == CV_8UC1);
+  CHECK(colour->frame(0).left.type() == CV_8UC3);
+  CHECK_FALSE(gray->dense_ground_truth(0).disparity.has_value());
+  CHECK(colour->dense_ground_truth(0).disparity.has_value());
+  CHECK(gray->camera().baseline_m == Approx(0.537));
+  CHECK(colour->camera().baseline_m == Approx(0.532));
+}
+
+TEST_CASE("sfvo_synth renders 640x192 KITTI frames fast enough for 100 in a minute on 2 cores", "[dataset][synthetic][slow]") {
+  sfvo::dataset::synthetic::SynthOptions options;
+  options.out_dir = sfvo::test::make_temp_dir("synth_speed");
+  options.frames = 10;
+  options.seed = 1;
+  options.dynamic_objects = 2;
+  options.threads = 1;
+  const std::clock_t start = std::clock();
+  const auto result = sfvo::dataset::synthetic::generate_sequence(options);
+  const double cpu_s = static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
+  std::printf("sfvo_synth: 10 KITTI frames at 640x192 with all ground truth: %.1f CPU-s\n", cpu_s);
+  REQUIRE(result.times_s.size() == 10);
+  // 100 frames within 60 s on 2 cores leaves 1.2 CPU-s per frame.
+  CHECK(cpu_s / 10.0 < 1.2);
 }
