@@ -31,7 +31,10 @@ cv::Mat apply(const Geometry& g, const cv::Mat& image, int interpolation) {
 torch::Tensor field_tensor(const cv::Mat& values) {
   cv::Mat m = values.isContinuous() ? values : values.clone();
   const int c = m.channels();
-  return torch::from_blob(m.data, {m.rows, m.cols, c}, torch::kFloat32).permute({2, 0, 1}).clone();  // [C, H, W]
+  // A contiguous copy: the result must not alias the cv::Mat's memory.
+  return torch::from_blob(m.data, {m.rows, m.cols, c}, torch::kFloat32)
+      .permute({2, 0, 1})
+      .clone(torch::MemoryFormat::Contiguous);  // [C, H, W]
 }
 
 torch::Tensor mask_tensor(const cv::Mat& valid) {

@@ -2,15 +2,28 @@
 
 #include "tests/support.h"
 
+#include <filesystem>
 #include <map>
 #include <mutex>
 
 namespace sfvo::test {
 namespace {
 
+// The rendered sequences live until the test process ends, then their folders are removed.
+struct Cache {
+  std::map<std::string, TinySequence> sequences;
+  ~Cache() {
+    for (const auto& entry : sequences) {
+      std::error_code ec;
+      std::filesystem::remove_all(entry.second.root, ec);
+    }
+  }
+};
+
 const TinySequence& cached(const std::string& key, const dataset::synthetic::SynthOptions& options) {
   static std::mutex mutex;
-  static std::map<std::string, TinySequence> cache;
+  static Cache cache_holder;
+  auto& cache = cache_holder.sequences;
   std::lock_guard<std::mutex> lock(mutex);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;

@@ -169,4 +169,5 @@ TEST_CASE("EuRoC images of another size than sensor.yaml name the file", "[datas
   cv::imwrite(victim, cv::Mat(60, 94, CV_8UC1, cv::Scalar(7)));
   CHECK_NOTHROW(seq.frame(3));
   CHECK_THROWS_WITH(seq.frame(4), Catch::Contains(victim) && Catch::Contains("188x120") && Catch::Contains("got 94x60"));
+  fs::remove_all(root);
 }

@@ -193,4 +193,5 @@ TEST_CASE("the loader stops cleanly mid-epoch and reports a broken image for its
   CHECK_THROWS_WITH(loader.next(), Catch::Contains("image_3/000003.png"));
   CHECK(loader.next().has_value());
   CHECK_FALSE(loader.next().has_value());
+  std::filesystem::remove_all(root);
 }
