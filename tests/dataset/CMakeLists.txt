@@ -4,6 +4,7 @@ sfvo_add_test(test_dataset
     test_gt_codecs.cpp
     test_euroc.cpp
     test_kitti.cpp
+    test_renderer.cpp
     test_rig.cpp
     test_samples.cpp
     test_synthetic_kitti.cpp
