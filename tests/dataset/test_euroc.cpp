@@ -120,7 +120,7 @@ TEST_CASE("EuRoC rectified geometry puts a 3D point on one row at disparity fx b
   const auto cam = seq.camera();
   const Eigen::Isometry3d T_c1_c0 = seq.cam1().T_BS.inverse() * seq.cam0().T_BS;
   CHECK(cam.baseline_m == Approx(T_c1_c0.translation().norm()).epsilon(1e-9));
-  for (const Eigen::Vector3d X_c0 : {Eigen::Vector3d(0.3, -0.2, 2.0), Eigen::Vector3d(-1.0, 0.5, 4.0)}) {
+  for (const Eigen::Vector3d& X_c0 : {Eigen::Vector3d(0.3, -0.2, 2.0), Eigen::Vector3d(-1.0, 0.5, 4.0)}) {
     const Eigen::Vector3d L = rect.R_rect_left() * X_c0;
     const Eigen::Vector3d R = rect.R_rect_right() * (T_c1_c0 * X_c0);
     CHECK(cam.fy * L.y() / L.z() == Approx(cam.fy * R.y() / R.z()).margin(1e-9));

@@ -123,13 +123,13 @@ RayCaster::RayCaster(const Scene& scene, const Eigen::Vector3d& origin_w, double
 Hit RayCaster::cast(const Eigen::Vector3d& direction_w) const {
   Hit best;
   const Prepared* best_shape = nullptr;
-  Eigen::Vector3d best_normal_o, best_d;
+  Eigen::Vector3d best_normal_o = Eigen::Vector3d::Zero(), best_d = Eigen::Vector3d::Zero();
   for (const Prepared& p : shapes_) {
     const Shape& s = *p.shape;
     const Eigen::Vector3d& o = p.origin_o;
     const Eigen::Vector3d d = p.R_o_w * direction_w;
     double t = 0.0;
-    Eigen::Vector3d normal_o;
+    Eigen::Vector3d normal_o = Eigen::Vector3d::Zero();
     switch (s.kind) {
       case Shape::Kind::kPlane: {
         if (std::abs(d.y()) < 1e-15) continue;
