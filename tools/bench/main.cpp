@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
       {"pnp", sfvo::bench::run_pnp},
 #ifdef SFVO_FULL_BUILD
       {"match", sfvo::bench::run_match},
+      {"loader", sfvo::bench::run_loader},
 #endif
   };
   auto usage = [&] {
