@@ -5,9 +5,10 @@ project(sfvo VERSION 0.1.0 LANGUAGES CXX)
 # same sources build against PyTorch's bundled LibTorch 2.x (docs/gpu.md).
 option(SFVO_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(SFVO_BUILD_TOOLS "Build the command line programs" ON)
-# Only core, geometry and the solver, with LibTorch, cxxopts and Catch2 alone: the GPU machine's
-# first check (tools/gpu/solver_check.sh), before the full GPU build has its OpenCV.
-option(SFVO_SOLVER_ONLY "Build only the libraries that need no OpenCV" OFF)
+# Only what needs no OpenCV, Eigen or yaml-cpp (core, geometry, solver, checkpoint, UniMatch), with
+# LibTorch, cxxopts and Catch2 alone: the GPU machine's check (tools/gpu/solver_check.sh) until the
+# full GPU build carries its own OpenCV.
+option(SFVO_WITHOUT_OPENCV "Build only the libraries that need no OpenCV" OFF)
 option(SFVO_BUILD_FUZZERS "Build the libFuzzer targets (clang only; not part of CI)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -19,9 +20,9 @@ include(cmake/SfvoTargets.cmake)
 add_subdirectory(sfvo/core)
 add_subdirectory(sfvo/geometry)
 add_subdirectory(sfvo/solver)
-if(NOT SFVO_SOLVER_ONLY)
-  add_subdirectory(sfvo/checkpoint)
-  add_subdirectory(sfvo/model/unimatch)
+add_subdirectory(sfvo/checkpoint)
+add_subdirectory(sfvo/model/unimatch)
+if(NOT SFVO_WITHOUT_OPENCV)
   add_subdirectory(sfvo/dataset)
   add_subdirectory(sfvo/eval)
   add_subdirectory(sfvo/loss)

@@ -3,7 +3,7 @@
 find_package(Torch REQUIRED)
 find_package(cxxopts REQUIRED)
 find_package(Threads REQUIRED)
-if(NOT SFVO_SOLVER_ONLY)
+if(NOT SFVO_WITHOUT_OPENCV)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
   find_package(nlohmann_json 3 REQUIRED)

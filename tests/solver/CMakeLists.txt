@@ -3,7 +3,7 @@ set(_solver_tests
   test_pnp_degenerate.cpp
   test_pnp_gradients.cpp
   test_procrustes.cpp)
-if(NOT SFVO_SOLVER_ONLY)
+if(NOT SFVO_WITHOUT_OPENCV)
   list(APPEND _solver_tests test_pnp_vs_opencv.cpp)
 endif()
 sfvo_add_test(test_solver SOURCES ${_solver_tests} DEPS sfvo::solver sfvo::geometry ${OpenCV_LIBS})

@@ -11,8 +11,8 @@
 int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(int, char**)>> benchmarks = {
       {"pnp", sfvo::bench::run_pnp},
-#ifdef SFVO_FULL_BUILD
       {"match", sfvo::bench::run_match},
+#ifdef SFVO_FULL_BUILD
       {"loader", sfvo::bench::run_loader},
 #endif
   };
