@@ -120,7 +120,7 @@ TEST_CASE("EuRoC rectified geometry puts a 3D point on one row at disparity fx b
   const auto cam = seq.camera();
   const Eigen::Isometry3d T_c1_c0 = seq.cam1().T_BS.inverse() * seq.cam0().T_BS;
   CHECK(cam.baseline_m == Approx(T_c1_c0.translation().norm()).epsilon(1e-9));
-  for (const Eigen::Vector3d X_c0 : {Eigen::Vector3d(0.3, -0.2, 2.0), Eigen::Vector3d(-1.0, 0.5, 4.0)}) {
+  for (const Eigen::Vector3d& X_c0 : {Eigen::Vector3d(0.3, -0.2, 2.0), Eigen::Vector3d(-1.0, 0.5, 4.0)}) {
     const Eigen::Vector3d L = rect.R_rect_left() * X_c0;
     const Eigen::Vector3d R = rect.R_rect_right() * (T_c1_c0 * X_c0);
     CHECK(cam.fy * L.y() / L.z() == Approx(cam.fy * R.y() / R.z()).margin(1e-9));
@@ -159,4 +159,15 @@ TEST_CASE("EuRoC rectified images have row-aligned correspondences", "[dataset][
   INFO(on_row << " of " << matched << " confident matches on the same row");
   REQUIRE(matched > 50);
   CHECK(on_row > 0.9 * matched);
+}
+
+TEST_CASE("EuRoC images of another size than sensor.yaml name the file", "[dataset][euroc][bad-input]") {
+  const std::string root = sfvo::test::make_temp_dir("euroc_sizes");
+  fs::copy(sfvo::test::tiny_euroc().root, root, fs::copy_options::recursive);
+  const EurocSequence seq(root, "SYNTH_01");
+  const std::string victim = root + "/SYNTH_01/mav0/cam1/data/" + std::to_string(seq.timestamp_ns(4)) + ".png";
+  cv::imwrite(victim, cv::Mat(60, 94, CV_8UC1, cv::Scalar(7)));
+  CHECK_NOTHROW(seq.frame(3));
+  CHECK_THROWS_WITH(seq.frame(4), Catch::Contains(victim) && Catch::Contains("188x120") && Catch::Contains("got 94x60"));
+  fs::remove_all(root);
 }

@@ -1,6 +1,6 @@
 // sfvo_bench pnp: per-iteration time of the bidirectional PnP solver at the size SFVO solves
 // (480x640 at 1/8 is 60x80 correspondences per direction), next to OpenCV's PnP on the same data.
-#ifdef SFVO_HAVE_OPENCV
+#ifdef SFVO_FULL_BUILD
 #include <opencv2/calib3d.hpp>
 #endif
 
@@ -41,7 +41,7 @@ double median_seconds(F&& run, torch::Device device, int warmup, int repeats) {
   return times[times.size() / 2];
 }
 
-#ifdef SFVO_HAVE_OPENCV
+#ifdef SFVO_FULL_BUILD
 double opencv_seconds(const SyntheticProblem& data, int method, bool ransac, int repeats) {
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
@@ -116,7 +116,7 @@ int run_pnp(int argc, char** argv) {
       }
     }
   }
-#ifdef SFVO_HAVE_OPENCV
+#ifdef SFVO_FULL_BUILD
   torch::manual_seed(1);
   SyntheticSpec spec;
   spec.batch = 1;
