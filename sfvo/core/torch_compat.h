@@ -3,7 +3,6 @@
 // The one place where LibTorch 1.13 (Debian, CPU) and LibTorch 2.x (PyTorch's bundled build, CUDA)
 // differ for this project. Everything else uses APIs present in both.
 
-#include <ATen/autocast_mode.h>
 #include <torch/torch.h>
 #include <torch/version.h>
 
@@ -26,41 +25,6 @@ inline bool cuda_available() { return torch::cuda::is_available(); }
 inline void cuda_synchronize(const torch::Device& device) {
   torch::cuda::synchronize(device.has_index() ? device.index() : -1);
 }
-
-/// CUDA autocast to `dtype` (kBFloat16 or kHalf) for the guard's lifetime (the C++ form of
-/// torch.autocast("cuda")); the cast cache is cleared on exit. LibTorch 2.4 made the API per device.
-class CudaAutocastGuard {
- public:
-  explicit CudaAutocastGuard(at::ScalarType dtype) {
-#if SFVO_TORCH_AT_LEAST(2, 4)
-    previous_enabled_ = at::autocast::is_autocast_enabled(at::kCUDA);
-    previous_dtype_ = at::autocast::get_autocast_dtype(at::kCUDA);
-    at::autocast::set_autocast_dtype(at::kCUDA, dtype);
-    at::autocast::set_autocast_enabled(at::kCUDA, true);
-#else
-    previous_enabled_ = at::autocast::is_enabled();
-    previous_dtype_ = at::autocast::get_autocast_gpu_dtype();
-    at::autocast::set_autocast_gpu_dtype(dtype);
-    at::autocast::set_enabled(true);
-#endif
-  }
-  ~CudaAutocastGuard() {
-#if SFVO_TORCH_AT_LEAST(2, 4)
-    at::autocast::set_autocast_enabled(at::kCUDA, previous_enabled_);
-    at::autocast::set_autocast_dtype(at::kCUDA, previous_dtype_);
-#else
-    at::autocast::set_enabled(previous_enabled_);
-    at::autocast::set_autocast_gpu_dtype(previous_dtype_);
-#endif
-    at::autocast::clear_cache();
-  }
-  CudaAutocastGuard(const CudaAutocastGuard&) = delete;
-  CudaAutocastGuard& operator=(const CudaAutocastGuard&) = delete;
-
- private:
-  bool previous_enabled_ = false;
-  at::ScalarType previous_dtype_ = at::kHalf;
-};
 
 }  // namespace sfvo::compat
 
