@@ -22,6 +22,8 @@ if(NOT SFVO_SOLVER_ONLY)
   add_subdirectory(sfvo/dataset)
   add_subdirectory(sfvo/eval)
   add_subdirectory(sfvo/loss)
+  add_subdirectory(sfvo/pipeline)
+  add_subdirectory(infer)
 endif()
 
 if(SFVO_BUILD_TOOLS)

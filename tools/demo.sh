@@ -1,8 +1,27 @@
 #!/usr/bin/env bash
-# The main job on an embedded default: installs what is missing, builds, and runs it. Until the
-# learned pipeline ships, that is the SFVO PnP solver on generated stereo-VO pose problems.
+# The main job on an embedded default, with nothing downloaded: installs what is missing, builds,
+# renders a KITTI-layout stereo sequence with exact ground truth (sfvo_synth), runs the odometry
+# on it (sfvo_infer with classic correspondences until a trained model ships, then the ground-truth
+# oracle), evaluates both (sfvo_eval) and writes the plots. Extra arguments go to sfvo_infer.
+# Environment: SFVO_BUILD_DIR (build), SFVO_DEMO_OUT (<build>/demo), SFVO_DEMO_FRAMES (80).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/build.sh
 BUILD_DIR=${SFVO_BUILD_DIR:-build}
-"$BUILD_DIR/tools/sfvo_pnp_demo" "$@"
+OUT=${SFVO_DEMO_OUT:-$BUILD_DIR/demo}
+FRAMES=${SFVO_DEMO_FRAMES:-80}
+rm -rf "$OUT/data"
+mkdir -p "$OUT"
+
+# Colour cameras only: the dense ground truth of the oracle belongs to KITTI's camera 2.
+"$BUILD_DIR/tools/sfvo_synth" --out "$OUT/data" --frames "$FRAMES" --seed 1 --width 640 --height 192 --no-gray
+
+for mode in classic gt; do
+  echo "== sfvo_infer --correspondence $mode"
+  "$BUILD_DIR/infer/sfvo_infer" --correspondence "$mode" --root "$OUT/data" --sequence 00 \
+    --out "$OUT/$mode.txt" --save-ground-truth "$OUT/groundtruth.txt" --timing "$OUT/$mode-timing.csv" \
+    --health "$OUT/$mode-health.csv" --covariance "$OUT/$mode-covariance.txt" "$@"
+  "$BUILD_DIR/tools/sfvo_eval" --gt "$OUT/groundtruth.txt" --est "$OUT/$mode.txt" --format kitti \
+    --json "$OUT/$mode-metrics.json" --plot "$OUT/$mode.png"
+done
+echo "demo outputs (trajectories, metrics, plots, timings, covariances) in $OUT"

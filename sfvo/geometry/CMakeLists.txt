@@ -1,5 +1,6 @@
 sfvo_add_library(sfvo_geometry
   SOURCES
+    dense_correspondences.cpp
     projection.cpp
     se3.cpp
     so3.cpp

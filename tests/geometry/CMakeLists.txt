@@ -2,4 +2,5 @@ sfvo_add_test(test_geometry
   SOURCES
     test_so3_se3.cpp
     test_projection.cpp
-  DEPS sfvo::geometry)
+    test_dense_correspondences.cpp
+  DEPS sfvo::geometry sfvo::solver)

@@ -2,7 +2,8 @@ set(_solver_tests
   test_pnp_recovery.cpp
   test_pnp_degenerate.cpp
   test_pnp_gradients.cpp
-  test_procrustes.cpp)
+  test_procrustes.cpp
+  test_pose_covariance.cpp)
 if(NOT SFVO_SOLVER_ONLY)
   list(APPEND _solver_tests test_pnp_vs_opencv.cpp)
 endif()

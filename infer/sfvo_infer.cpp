@@ -1,0 +1,135 @@
+// sfvo_infer: runs stereo visual odometry over a KITTI, EuRoC or rig sequence and writes the
+// left-camera trajectory (KITTI or TUM format), with per-frame timings, health and covariances.
+#include <cxxopts.hpp>
+#include <torch/torch.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include "sfvo/core/error.h"
+#include "sfvo/dataset/open_sequence.h"
+#include "sfvo/pipeline/classic_correspondences.h"
+#include "sfvo/pipeline/ground_truth_correspondences.h"
+#include "sfvo/pipeline/model_file.h"
+#include "sfvo/pipeline/run_sequence.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void request_stop(int) { g_stop = true; }
+
+std::string required(const cxxopts::ParseResult& args, const std::string& flag) {
+  if (!args.count(flag)) throw sfvo::InputError("usage: expected --" + flag + ", got none (see --help)");
+  return args[flag].as<std::string>();
+}
+
+std::unique_ptr<sfvo::pipeline::CorrespondenceSource> make_source(const std::string& kind,
+                                                                  const cxxopts::ParseResult& args) {
+  const auto max_points = args["max-points"].as<int64_t>();
+  if (kind == "classic") {
+    sfvo::pipeline::ClassicCorrespondencesOptions options;
+    options.scale = args["scale"].as<double>();
+    options.max_points = max_points;
+    return std::make_unique<sfvo::pipeline::ClassicCorrespondences>(options);
+  }
+  sfvo::pipeline::GroundTruthCorrespondencesOptions options;
+  options.max_points = max_points;
+  return std::make_unique<sfvo::pipeline::GroundTruthCorrespondences>(options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cxxopts::Options cli("sfvo_infer", "Stereo visual odometry over a sequence: writes the left-camera trajectory");
+  cli.add_options()
+      ("model", "TorchScript SFVO model (--correspondence model)", cxxopts::value<std::string>())
+      ("correspondence", "model, classic (SGBM + DIS flow, no model) or gt (dataset ground truth)",
+       cxxopts::value<std::string>()->default_value("model"))
+      ("dataset", "kitti, euroc or rig", cxxopts::value<std::string>()->default_value("kitti"))
+      ("root", "dataset root (KITTI: DIR/sequences/SS; EuRoC: DIR/SS/mav0)", cxxopts::value<std::string>())
+      ("sequence", "sequence, e.g. 00 or MH_02_easy", cxxopts::value<std::string>()->default_value(""))
+      ("rig", "rig JSON (--dataset rig)", cxxopts::value<std::string>()->default_value(""))
+      ("out", "trajectory file to write", cxxopts::value<std::string>())
+      ("format", "trajectory format: kitti or tum", cxxopts::value<std::string>()->default_value("kitti"))
+      ("device", "cpu or cuda (the model's device)", cxxopts::value<std::string>()->default_value("cpu"))
+      ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
+      ("solver", "decoupled (paper Alg. 1) or coupled (Gauss-Newton)", cxxopts::value<std::string>()->default_value("decoupled"))
+      ("iterations", "solver iterations per frame (warm-started)", cxxopts::value<int>()->default_value("10"))
+      ("scale", "classic: working resolution (0: auto, width <= 700 px)", cxxopts::value<double>()->default_value("0"))
+      ("max-points", "correspondences per direction (0: all valid pixels)", cxxopts::value<int64_t>()->default_value("6000"))
+      ("save-confidence", "folder for confidence overlays (PNG per frame)", cxxopts::value<std::string>()->default_value(""))
+      ("timing", "per-frame stage timings (CSV)", cxxopts::value<std::string>()->default_value(""))
+      ("covariance", "per-frame 6x6 pose covariance (21 upper-triangle values)", cxxopts::value<std::string>()->default_value(""))
+      ("health", "per-frame tracking health (CSV)", cxxopts::value<std::string>()->default_value(""))
+      ("save-ground-truth", "the sequence's ground truth of the same frames and camera, same format",
+       cxxopts::value<std::string>()->default_value(""))
+      ("no-progress", "no progress bar")
+      ("h,help", "show this help");
+  try {
+    const auto args = cli.parse(argc, argv);
+    if (args.count("help")) {
+      std::cout << cli.help() << "\n";
+      return 0;
+    }
+    const std::string mode = args["correspondence"].as<std::string>();
+    if (mode != "model" && mode != "classic" && mode != "gt") {
+      throw sfvo::InputError("--correspondence: expected model, classic or gt, got " + mode);
+    }
+    const std::string device = args["device"].as<std::string>();
+    if (device != "cpu" && device != "cuda") throw sfvo::InputError("--device: expected cpu or cuda, got " + device);
+    if (device == "cuda" && !torch::cuda::is_available()) {
+      throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
+    }
+    if (mode == "model" || args.count("model")) {
+      const std::string model = required(args, "model");
+      sfvo::pipeline::check_sfvo_model(model);
+      if (mode == "model") {
+        throw sfvo::InputError(model + ": --correspondence model is not implemented until the TorchScript export "
+                                       "lands (issue 6 §1); use --correspondence classic or gt");
+      }
+    }
+    sfvo::pipeline::RunOptions run;
+    run.trajectory_path = required(args, "out");
+    run.format = sfvo::eval::parse_trajectory_format(args["format"].as<std::string>(), "--format");
+    run.max_frames = args["max-frames"].as<size_t>();
+    run.timing_path = args["timing"].as<std::string>();
+    run.covariance_path = args["covariance"].as<std::string>();
+    run.health_path = args["health"].as<std::string>();
+    run.confidence_dir = args["save-confidence"].as<std::string>();
+    run.ground_truth_path = args["save-ground-truth"].as<std::string>();
+    run.progress = !args.count("no-progress");
+    run.stop = &g_stop;
+
+    sfvo::pipeline::OdometryOptions odometry_options;
+    odometry_options.solver.mode = sfvo::pnp_mode_from_string(args["solver"].as<std::string>());
+    odometry_options.solver.iterations = args["iterations"].as<int>();
+    odometry_options.covariance = !run.covariance_path.empty();
+    // The synthetic ground truth belongs to KITTI's colour camera 2; the plain "kitti" kind opens gray.
+    std::string kind = args["dataset"].as<std::string>();
+    if (mode == "gt" && kind == "kitti") kind = "kitti-color";
+    const auto sequence = sfvo::dataset::open_sequence(kind, args.count("root") ? args["root"].as<std::string>() : "",
+                                                       args["sequence"].as<std::string>(), args["rig"].as<std::string>());
+    sfvo::pipeline::Odometry odometry(odometry_options, make_source(mode, args));
+
+    std::signal(SIGINT, request_stop);
+    std::signal(SIGTERM, request_stop);
+    const auto summary = sfvo::pipeline::run_sequence(*sequence, odometry, run);
+    std::printf("sfvo_infer: %s: %s -> %s\n", sequence->name().c_str(), sfvo::pipeline::to_string(summary).c_str(),
+                run.trajectory_path.c_str());
+    return summary.interrupted ? 130 : 0;
+  } catch (const cxxopts::exceptions::exception& e) {
+    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
+    return 2;
+  } catch (const sfvo::InputError& e) {
+    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,11 @@
+sfvo_add_library(sfvo_pipeline
+  SOURCES
+    correspondence_source.cpp
+    cv_tensor.cpp
+    ground_truth_correspondences.cpp
+    classic_correspondences.cpp
+    odometry.cpp
+    model_file.cpp
+    run_sequence.cpp
+  DEPS sfvo::dataset sfvo::eval sfvo::solver sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen)
+add_library(sfvo::pipeline ALIAS sfvo_pipeline)

@@ -1,0 +1,54 @@
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <torch/torch.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sfvo/dataset/stereo_sequence.h"
+#include "sfvo/geometry/stereo_camera.h"
+#include "sfvo/solver/pnp.h"
+
+namespace sfvo::pipeline {
+
+/// Seconds spent per named stage of one frame ("load", "disparity", "flow", "solve", ...), in order.
+using StageTimings = std::vector<std::pair<std::string, double>>;
+
+/// The weighted correspondences between frames t and t+1 of a sequence, compacted to the valid
+/// pixels (batch 1). rotation_weights hold the source's confidence in [0, 1]; translation_weights
+/// are left undefined: the odometry runner turns the confidence into the solver's weights.
+struct FramePair {
+  Correspondences forward;   ///< X_t seen along b_{t+1}; points [1, N_f, 3], confidence [1, N_f]
+  Correspondences backward;  ///< X_{t+1} seen along b_t; points [1, N_b, 3], confidence [1, N_b]
+  StereoCamera camera;       ///< of the resolution the correspondences were made at
+  /// The summed confidence of both directions over all 2·H·W pixels, before any subsampling: the
+  /// share of the image the source trusts, in [0, 1].
+  double weight_mass = 0.0;
+  /// Forward confidence per pixel of frame t at that resolution, CV_32FC1 in [0, 1] (0 invalid),
+  /// and frame t's left image there (CV_8UC1 or CV_8UC3), for the --save-confidence overlays.
+  cv::Mat confidence;
+  cv::Mat image;
+};
+
+/// Where the correspondences come from: classic stereo matching and optical flow, the dataset's
+/// ground truth, or (later) the SFVO network. Sources keep the per-frame data of the last frame so
+/// that frame t+1's work is reused as frame t of the next pair.
+class CorrespondenceSource {
+ public:
+  virtual ~CorrespondenceSource() = default;
+  /// "classic", "gt", ...
+  virtual std::string name() const = 0;
+  /// Correspondences between frames i and i+1 of `sequence`; appends its stage timings.
+  /// Throws InputError naming the file when a frame or its ground truth is missing or unreadable.
+  virtual FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) = 0;
+};
+
+/// Keeps the valid entries of a dense direction (batch 1), at most max_points of them (0: all)
+/// taken at evenly spaced indices, with their confidence as rotation_weights.
+/// Shapes: points, bearings [1, HW, 3]; valid, confidence [1, HW] -> [1, N, 3], [1, N].
+Correspondences compact_direction(const torch::Tensor& points, const torch::Tensor& bearings, const torch::Tensor& valid,
+                                  const torch::Tensor& confidence, int64_t max_points);
+
+}  // namespace sfvo::pipeline

@@ -1,0 +1,141 @@
+#include "sfvo/pipeline/odometry.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "sfvo/core/timer.h"
+#include "sfvo/solver/pose_covariance.h"
+
+namespace sfvo::pipeline {
+
+void OdometryOptions::validate() const {
+  std::ostringstream problems;
+  try {
+    solver.validate();
+  } catch (const std::invalid_argument& e) {
+    problems << " " << e.what() << ";";
+  }
+  if (!(depth_split_softness > 0)) problems << " depth_split_softness = " << depth_split_softness << " violates > 0;";
+  if (!(min_weight_mass >= 0)) problems << " min_weight_mass = " << min_weight_mass << " violates >= 0;";
+  if (!problems.str().empty()) throw std::invalid_argument("odometry:" + problems.str());
+}
+
+Odometry::Odometry(const OdometryOptions& options, std::unique_ptr<CorrespondenceSource> source)
+    : options_(options), source_(std::move(source)), solver_(options.solver) {
+  options_.validate();
+  if (!source_) throw std::invalid_argument("odometry: expected a correspondence source, got none");
+}
+
+void Odometry::reset(size_t index, const Eigen::Isometry3d& T_w_c) {
+  index_ = index;
+  T_w_c_ = T_w_c;
+  T_next_cur_ = Eigen::Isometry3d::Identity();
+}
+
+namespace {
+
+torch::Tensor to_tensor(const Eigen::Matrix3d& R) {
+  auto out = torch::empty({1, 3, 3}, torch::kFloat64);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out[0][r][c] = R(r, c);
+  return out;
+}
+
+// Weighted mean of the angle between each bearing and its predicted direction, radians.
+double mean_angular_residual(const PnpProblem& problem, const torch::Tensor& R, const torch::Tensor& t) {
+  double sum = 0.0, weight = 0.0;
+  auto add = [&](const Correspondences& c, bool forward) {
+    if (!c.defined() || c.points.size(1) == 0) return;
+    const auto predicted = forward ? torch::bmm(c.points, R.transpose(1, 2)) + t.unsqueeze(1)  // R X + t
+                                   : torch::bmm(c.points - t.unsqueeze(1), R);                // R^T (X - t)
+    const auto unit = predicted / predicted.norm(2, -1, true).clamp_min(1e-12);
+    const auto angle = torch::acos((unit * c.bearings).sum(-1).clamp(-1.0, 1.0));  // [1, N]
+    sum += (angle * c.rotation_weights).sum().item<double>();
+    weight += c.rotation_weights.sum().item<double>();
+  };
+  add(problem.forward, true);
+  add(problem.backward, false);
+  return weight > 0 ? sum / weight : 0.0;
+}
+
+// The decoupled weights of OdometryOptions::depth_split_softness from the confidence c.
+void split_by_depth(Correspondences& c, double Z0, double softness) {
+  const auto Z = c.points.select(2, 2);
+  const auto confidence = c.rotation_weights;
+  c.rotation_weights = confidence * torch::sigmoid((Z - Z0) / (softness * Z0));
+  c.translation_weights = confidence * torch::sigmoid((Z0 - Z) / (softness * Z0));
+}
+
+}  // namespace
+
+FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
+  FrameResult result;
+  result.index = index_ + 1;
+  FramePair pair = source_->pair(sequence, index_, result.timings);
+
+  Stopwatch watch;
+  const int64_t n_f = pair.forward.points.size(1), n_b = pair.backward.points.size(1);
+  result.correspondences = n_f + n_b;
+  result.weight_mass = pair.weight_mass;
+
+  // The confidence-only problem (the covariance's noise model and the residual's weights).
+  PnpProblem confidence_problem;
+  if (n_f > 0) confidence_problem.forward = pair.forward;
+  if (n_b > 0) confidence_problem.backward = pair.backward;
+
+  const Eigen::Matrix3d R_prev = T_next_cur_.linear();
+  const Eigen::Vector3d t_prev = T_next_cur_.translation();
+  const auto R_init = to_tensor(R_prev);
+  const auto t_init = torch::tensor({t_prev.x(), t_prev.y(), t_prev.z()}, torch::kFloat64).view({1, 3});
+
+  torch::Tensor R = R_init, t = t_init;
+  if (result.correspondences >= options_.solver.min_correspondences) {
+    PnpProblem problem = confidence_problem;
+    if (options_.solver.mode == PnpMode::kDecoupled) {
+      std::vector<torch::Tensor> depths;
+      if (problem.forward.defined()) depths.push_back(problem.forward.points.select(2, 2).flatten());
+      if (problem.backward.defined()) depths.push_back(problem.backward.points.select(2, 2).flatten());
+      const double Z0 = torch::cat(depths).median().item<double>();
+      if (problem.forward.defined()) split_by_depth(problem.forward, Z0, options_.depth_split_softness);
+      if (problem.backward.defined()) split_by_depth(problem.backward, Z0, options_.depth_split_softness);
+    }
+    torch::NoGradGuard no_grad;
+    const auto solution = solver_->forward(problem, R_init, t_init);
+    result.solver_valid = solution.valid.item<bool>();
+    R = solution.R_next_cur;
+    t = solution.t_next_cur;
+  }
+  result.timings.emplace_back("solve", watch.elapsed_s());
+
+  Eigen::Isometry3d T_next_cur = Eigen::Isometry3d::Identity();
+  const auto R_acc = R.contiguous();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) T_next_cur.linear()(r, c) = R_acc[0][r][c].item<double>();
+    T_next_cur.translation()(r) = t[0][r].item<double>();
+  }
+  const bool finite = T_next_cur.matrix().allFinite();
+  result.healthy = result.solver_valid && finite && result.weight_mass >= options_.min_weight_mass;
+  if (result.healthy) {
+    watch.restart();
+    result.residual_px = mean_angular_residual(confidence_problem, R, t) * sequence.camera().fx;
+    if (options_.covariance) {
+      const auto cov = pose_covariance(confidence_problem, R, t);
+      result.covariance_valid = cov.valid.item<bool>();
+      const auto C = cov.covariance[0].contiguous();
+      for (int r = 0; r < 6; ++r)
+        for (int c = 0; c < 6; ++c) result.covariance(r, c) = C[r][c].item<double>();
+    }
+    result.timings.emplace_back("covariance", watch.elapsed_s());
+    T_next_cur_ = T_next_cur;
+  }
+  // Unhealthy: constant velocity, the previous motion again.
+  result.T_next_cur = T_next_cur_;
+  T_w_c_ = T_w_c_ * T_next_cur_.inverse();
+  result.T_w_c = T_w_c_;
+  index_ = result.index;
+  last_pair_ = std::move(pair);
+  return result;
+}
+
+}  // namespace sfvo::pipeline

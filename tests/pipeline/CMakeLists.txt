@@ -1,0 +1,8 @@
+sfvo_add_test(test_pipeline
+  SOURCES
+    sequence_fixture.cpp
+    test_odometry.cpp
+    test_sfvo_infer_binary.cpp
+  DEPS sfvo::pipeline)
+target_compile_definitions(test_pipeline PRIVATE SFVO_INFER_BINARY="$<TARGET_FILE:sfvo_infer>")
+add_dependencies(test_pipeline sfvo_infer)

@@ -1,0 +1,79 @@
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "sfvo/dataset/open_sequence.h"
+#include "sfvo/eval/trajectory_io.h"
+#include "sfvo/eval/umeyama.h"
+#include "sfvo/pipeline/classic_correspondences.h"
+#include "sfvo/pipeline/ground_truth_correspondences.h"
+#include "sfvo/pipeline/run_sequence.h"
+#include "tests/pipeline/sequence_fixture.h"
+#include "tests/support.h"
+
+using namespace sfvo;
+using namespace sfvo::pipeline;
+
+namespace {
+
+struct Errors {
+  double max_m = 0.0;   // largest position error, no alignment (both start at the ground truth)
+  double rmse_m = 0.0;  // ATE RMSE after SE(3) alignment
+  double path_m = 0.0;  // ground-truth path length
+  RunSummary summary;
+};
+
+Errors run_and_compare(const test::SyntheticKitti& data, std::unique_ptr<CorrespondenceSource> source,
+                       PnpMode mode = PnpMode::kDecoupled) {
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  OdometryOptions options;
+  options.solver.mode = mode;
+  Odometry odometry(options, std::move(source));
+  RunOptions run;
+  run.trajectory_path = test::make_temp_dir("sfvo_odometry") + "/traj.txt";
+  run.progress = false;
+  Errors e;
+  e.summary = run_sequence(*sequence, odometry, run);
+  const auto estimate = eval::read_trajectory(run.trajectory_path, eval::TrajectoryFormat::kKitti);
+  REQUIRE(estimate.size() == sequence->size());
+  eval::Trajectory gt;
+  for (size_t i = 0; i < sequence->size(); ++i) gt.T_w_c.push_back(sequence->T_w_c(i));
+  const auto aligned = eval::transformed(estimate, eval::align_positions(gt, estimate, eval::Alignment::kSe3));
+  double sum2 = 0.0;
+  for (size_t i = 0; i < gt.size(); ++i) {
+    e.max_m = std::max(e.max_m, (estimate.position(i) - gt.position(i)).norm());
+    sum2 += (aligned.position(i) - gt.position(i)).squaredNorm();
+    if (i > 0) e.path_m += (gt.position(i) - gt.position(i - 1)).norm();
+  }
+  e.rmse_m = std::sqrt(sum2 / gt.size());
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("ground-truth correspondences track a synthetic sequence to under 1 cm over 30 frames", "[pipeline][gt]") {
+  const auto& data = test::synthetic_kitti(31, 480, 144, 21);
+  const auto e = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>());
+  INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
+                             << to_string(e.summary));
+  CHECK(e.summary.healthy_frames == 30);
+  CHECK(e.path_m > 5.0);
+  CHECK(e.max_m < 0.01);
+}
+
+TEST_CASE("coupled ground-truth odometry also tracks to under 1 cm", "[pipeline][gt]") {
+  const auto& data = test::synthetic_kitti(31, 480, 144, 21);
+  const auto e = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>(), PnpMode::kCoupled);
+  INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m; " << to_string(e.summary));
+  CHECK(e.max_m < 0.01);
+}
+
+TEST_CASE("classic correspondences track a textured synthetic sequence with bounded error", "[pipeline][classic]") {
+  const auto& data = test::synthetic_kitti(31, 480, 144, 21);
+  const auto e = run_and_compare(data, std::make_unique<ClassicCorrespondences>());
+  INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
+                             << to_string(e.summary));
+  CHECK(e.summary.healthy_frames >= 28);
+  CHECK(e.rmse_m < 0.05 * e.path_m);
+}

@@ -1,0 +1,185 @@
+#include <catch2/catch.hpp>
+#include <torch/script.h>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "sfvo/eval/trajectory_io.h"
+#include "tests/pipeline/sequence_fixture.h"
+#include "tests/support.h"
+
+namespace fs = std::filesystem;
+using namespace sfvo;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Run run_infer(const std::string& arguments) {
+  const std::string log = test::make_temp_dir("sfvo_infer_log") + "/out.txt";
+  const std::string command = std::string("\"") + SFVO_INFER_BINARY + "\" --no-progress " + arguments + " > \"" + log + "\" 2>&1";
+  const int status = std::system(command.c_str());
+  Run r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::stringstream text;
+  text << in.rdbuf();
+  r.output = text.str();
+  return r;
+}
+
+// A private copy of the tiny sequence that a test may break.
+std::string copy_of_tiny_sequence() {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const std::string root = test::make_temp_dir("sfvo_infer_broken");
+  fs::copy(data.root, root, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  return root;
+}
+
+size_t count_lines(const std::string& path, bool skip_comments = true) {
+  std::ifstream in(path);
+  std::string line;
+  size_t n = 0;
+  while (std::getline(in, line)) n += !(line.empty() || (skip_comments && line[0] == '#'));
+  return n;
+}
+
+std::string scripted_module(const std::string& name, bool with_version, int64_t version) {
+  torch::jit::Module module("SfvoTest");
+  if (with_version) module.register_attribute("sfvo_format_version", c10::IntType::get(), version);
+  const std::string path = test::make_temp_dir("sfvo_infer_model") + "/" + name;
+  module.save(path);
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("sfvo_infer gt mode writes the trajectory, timings, health, covariances and overlays", "[pipeline][infer]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const std::string out = test::make_temp_dir("sfvo_infer_out");
+  const auto r = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
+                           "/traj.txt --format tum --timing " + out + "/timing.csv --health " + out +
+                           "/health.csv --covariance " + out + "/cov.txt --save-confidence " + out +
+                           "/conf --save-ground-truth " + out + "/gt.txt");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto estimate = eval::read_trajectory(out + "/traj.txt", eval::TrajectoryFormat::kTum);
+  const auto gt = eval::read_trajectory(out + "/gt.txt", eval::TrajectoryFormat::kTum);
+  CHECK(estimate.size() == 6);
+  REQUIRE(gt.size() == 6);
+  CHECK((estimate.position(5) - gt.position(5)).norm() < 0.01);
+  CHECK(count_lines(out + "/timing.csv") == 6);  // header + 5 frame pairs
+  CHECK(count_lines(out + "/health.csv") == 6);
+  CHECK(count_lines(out + "/cov.txt") == 5);
+  std::ifstream cov(out + "/cov.txt");
+  std::string line;
+  std::getline(cov, line);  // comment
+  std::getline(cov, line);
+  std::istringstream fields(line);
+  std::vector<double> values;
+  for (double v; fields >> v;) values.push_back(v);
+  REQUIRE(values.size() == 2 + 21);
+  CHECK(values[1] == 1.0);  // valid
+  CHECK(values[2] > 0.0);   // var(rx)
+  CHECK(fs::exists(out + "/conf/000000.png"));
+  CHECK(fs::exists(out + "/conf/000004.png"));
+}
+
+TEST_CASE("sfvo_infer rejects a sequence that does not exist with exit code 2", "[pipeline][infer]") {
+  const std::string root = test::make_temp_dir("sfvo_infer_empty");
+  const auto r = run_infer("--correspondence classic --root " + root + " --sequence 42 --out " + root + "/t.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains(root + "/sequences/42"));
+  CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+}
+
+TEST_CASE("sfvo_infer names a missing frame with exit code 2", "[pipeline][infer]") {
+  const std::string root = copy_of_tiny_sequence();
+  fs::remove(root + "/sequences/00/image_2/000003.png");
+  const auto r = run_infer("--correspondence classic --root " + root + " --sequence 00 --out " + root + "/t.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("image_2/000003.png"));
+}
+
+TEST_CASE("sfvo_infer leaves a complete trajectory of the frames before an unreadable one", "[pipeline][infer]") {
+  const std::string root = copy_of_tiny_sequence();
+  std::ofstream(root + "/sequences/00/image_2/000004.png") << "not a png";
+  const auto r = run_infer("--correspondence gt --root " + root + " --sequence 00 --out " + root + "/t.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("image_2/000004.png"));
+  const auto written = eval::read_trajectory(root + "/t.txt", eval::TrajectoryFormat::kKitti);
+  CHECK(written.size() == 4);  // frames 0..3
+}
+
+TEST_CASE("sfvo_infer rejects a model file that is not TorchScript", "[pipeline][infer]") {
+  const std::string dir = test::make_temp_dir("sfvo_infer_model");
+  std::ofstream(dir + "/model.pt") << "this is not a model";
+  const auto r = run_infer("--model " + dir + "/model.pt --root " + dir + " --sequence 00 --out " + dir + "/t.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains(dir + "/model.pt") && Catch::Contains("TorchScript"));
+  CHECK_FALSE(fs::exists(dir + "/t.txt"));
+}
+
+TEST_CASE("sfvo_infer rejects a TorchScript module without sfvo_format_version", "[pipeline][infer]") {
+  const std::string model = scripted_module("other.pt", false, 0);
+  const auto r = run_infer("--model " + model + " --root /nonexistent --sequence 00 --out /tmp/unused.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains(model) && Catch::Contains("not an SFVO model"));
+}
+
+TEST_CASE("sfvo_infer rejects an SFVO model of another format version", "[pipeline][infer]") {
+  const std::string model = scripted_module("future.pt", true, 99);
+  const auto r = run_infer("--model " + model + " --root /nonexistent --sequence 00 --out /tmp/unused.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains(model) && Catch::Contains("version 99"));
+}
+
+TEST_CASE("sfvo_infer says that the model path awaits the export for a genuine model", "[pipeline][infer]") {
+  const std::string model = scripted_module("sfvo.pt", true, 1);
+  const auto r = run_infer("--model " + model + " --root /nonexistent --sequence 00 --out /tmp/unused.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("not implemented until the TorchScript export"));
+}
+
+TEST_CASE("sfvo_infer usage errors exit with code 2", "[pipeline][infer]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto no_model = run_infer("--root " + data.root + " --sequence 00 --out /tmp/unused.txt");
+  CHECK(no_model.exit_code == 2);
+  CHECK_THAT(no_model.output, Catch::Contains("--model"));
+  const auto no_out = run_infer("--correspondence gt --root " + data.root + " --sequence 00");
+  CHECK(no_out.exit_code == 2);
+  CHECK_THAT(no_out.output, Catch::Contains("--out"));
+  const auto bad_mode = run_infer("--correspondence magic --root " + data.root + " --out /tmp/unused.txt");
+  CHECK(bad_mode.exit_code == 2);
+  CHECK_THAT(bad_mode.output, Catch::Contains("magic"));
+  const auto bad_format = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --format euroc --out /tmp/u.txt");
+  CHECK(bad_format.exit_code == 2);
+  if (!torch::cuda::is_available()) {
+    const auto cuda = run_infer("--correspondence gt --device cuda --root " + data.root + " --sequence 00 --out /tmp/u.txt");
+    CHECK(cuda.exit_code == 2);
+    CHECK_THAT(cuda.output, Catch::Contains("CUDA"));
+  }
+}
+
+TEST_CASE("sfvo_infer gt mode on a sequence without dense ground truth names the sequence", "[pipeline][infer]") {
+  const std::string root = copy_of_tiny_sequence();
+  fs::remove_all(root + "/sequences/00/disp_2");
+  const auto r = run_infer("--correspondence gt --root " + root + " --sequence 00 --out " + root + "/t.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("ground-truth disparity"));
+}
