@@ -68,8 +68,8 @@ TEST_CASE("dense correspondences of rendered flow and disparity are solved exact
   options.iterations = 10;
   PnpSolver solver(options);
   PnpProblem problem{weighted(dense.forward), weighted(dense.backward)};
-  problem.forward.translation_weights = {};
-  problem.backward.translation_weights = {};
+  problem.forward.translation_weights = torch::Tensor();
+  problem.backward.translation_weights = torch::Tensor();
   const auto solution = solver->forward(problem);
   REQUIRE(solution.valid.item<bool>());
   CHECK(test::max_abs_diff(solution.R_next_cur, p.R) < 1e-9);

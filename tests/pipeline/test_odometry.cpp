@@ -57,8 +57,9 @@ TEST_CASE("ground-truth correspondences track a synthetic sequence to under 1 cm
   const auto e = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>());
   INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
                              << to_string(e.summary));
+  // Measured (480x144, seed 21): largest position error 36 µm over a 24.0 m path.
   CHECK(e.summary.healthy_frames == 30);
-  CHECK(e.path_m > 5.0);
+  CHECK(e.path_m > 20.0);
   CHECK(e.max_m < 0.01);
 }
 
@@ -74,6 +75,9 @@ TEST_CASE("classic correspondences track a textured synthetic sequence with boun
   const auto e = run_and_compare(data, std::make_unique<ClassicCorrespondences>());
   INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
                              << to_string(e.summary));
-  CHECK(e.summary.healthy_frames >= 28);
-  CHECK(e.rmse_m < 0.05 * e.path_m);
+  // Measured (480x144, seed 21): ATE RMSE 0.118 m over a 24.0 m path (0.5 %), end-point error 0.39 m.
+  CHECK(e.summary.healthy_frames == 30);
+  CHECK(e.path_m > 20.0);
+  CHECK(e.rmse_m < 0.02 * e.path_m);
+  CHECK(e.max_m < 0.04 * e.path_m);
 }

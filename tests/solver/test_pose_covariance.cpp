@@ -69,13 +69,14 @@ TEST_CASE("pose covariance matches the spread of solutions over noisy draws", "[
   const auto cov = pose_covariance(p.problem, s.R_next_cur, s.t_next_cur);
   REQUIRE(cov.valid.all().item<bool>());
   const auto predicted = cov.covariance.mean(0);  // [6, 6]
+  // Measured ratios 0.91 to 1.01; 400 draws estimate a variance to about 7 %.
   // The residual variance estimates sigma² of the projected noise.
   CHECK(cov.residual_variance.mean().item<double>() == Approx(0.02 * 0.02).epsilon(0.1));
   for (int k = 0; k < 6; ++k) {
     const double ratio = predicted[k][k].item<double>() / empirical[k][k].item<double>();
     INFO("parameter " << k << ": predicted / empirical variance " << ratio);
-    CHECK(ratio > 0.5);
-    CHECK(ratio < 2.0);
+    CHECK(ratio > 0.75);
+    CHECK(ratio < 1.33);
   }
 }
 
