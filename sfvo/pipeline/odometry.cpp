@@ -126,7 +126,7 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
       for (int r = 0; r < 6; ++r)
         for (int c = 0; c < 6; ++c) result.covariance(r, c) = C[r][c].item<double>();
     }
-    result.timings.emplace_back("covariance", watch.elapsed_s());
+    result.timings.emplace_back("health", watch.elapsed_s());
     T_next_cur_ = T_next_cur;
   }
   // Unhealthy: constant velocity, the previous motion again.

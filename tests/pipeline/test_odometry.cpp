@@ -52,7 +52,7 @@ Errors run_and_compare(const test::SyntheticKitti& data, std::unique_ptr<Corresp
 
 }  // namespace
 
-TEST_CASE("ground-truth correspondences track a synthetic sequence to under 1 cm over 30 frames", "[pipeline][gt]") {
+TEST_CASE("ground-truth correspondences track a synthetic sequence to under 1 cm over 30 frames with either solver", "[pipeline][gt]") {
   const auto& data = test::synthetic_kitti(31, 480, 144, 21);
   const auto e = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>());
   INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
@@ -61,13 +61,10 @@ TEST_CASE("ground-truth correspondences track a synthetic sequence to under 1 cm
   CHECK(e.summary.healthy_frames == 30);
   CHECK(e.path_m > 20.0);
   CHECK(e.max_m < 0.01);
-}
-
-TEST_CASE("coupled ground-truth odometry also tracks to under 1 cm", "[pipeline][gt]") {
-  const auto& data = test::synthetic_kitti(31, 480, 144, 21);
-  const auto e = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>(), PnpMode::kCoupled);
-  INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m; " << to_string(e.summary));
-  CHECK(e.max_m < 0.01);
+  // The coupled Gauss-Newton baseline on the same (rendered once per process) sequence.
+  const auto coupled = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>(), PnpMode::kCoupled);
+  INFO("coupled: max position error " << coupled.max_m << " m; " << to_string(coupled.summary));
+  CHECK(coupled.max_m < 0.01);
 }
 
 TEST_CASE("classic correspondences track a textured synthetic sequence with bounded error", "[pipeline][classic]") {
