@@ -78,3 +78,44 @@ TEST_CASE("classic correspondences track a textured synthetic sequence with boun
   CHECK(e.rmse_m < 0.02 * e.path_m);
   CHECK(e.max_m < 0.04 * e.path_m);
 }
+
+namespace {
+
+// Ground truth for the first pair, then nothing: the second frame pair has no correspondences.
+class FailingAfterFirstPair : public CorrespondenceSource {
+ public:
+  std::string name() const override { return "failing"; }
+  FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override {
+    FramePair p = gt_.pair(sequence, i, timings);
+    if (i == 0) return p;
+    auto empty = [](const Correspondences& c) {
+      return Correspondences{c.points.narrow(1, 0, 0), c.bearings.narrow(1, 0, 0), c.rotation_weights.narrow(1, 0, 0), {}, {}};
+    };
+    p.forward = empty(p.forward);
+    p.backward = empty(p.backward);
+    p.weight_mass = 0.0;
+    return p;
+  }
+
+ private:
+  GroundTruthCorrespondences gt_;
+};
+
+}  // namespace
+
+TEST_CASE("odometry keeps the previous motion for a frame pair without correspondences", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  Odometry odometry(OdometryOptions{}, std::make_unique<FailingAfterFirstPair>());
+  odometry.reset(0, sequence->T_w_c(0));
+  const auto first = odometry.step(*sequence);
+  REQUIRE(first.healthy);
+  CHECK(first.covariance_valid);
+  const auto second = odometry.step(*sequence);
+  CHECK_FALSE(second.healthy);
+  CHECK_FALSE(second.solver_valid);
+  CHECK(second.correspondences == 0);
+  CHECK(second.T_next_cur.isApprox(first.T_next_cur, 1e-12));
+  CHECK(second.T_w_c.isApprox(first.T_w_c * first.T_next_cur.inverse(), 1e-12));
+  CHECK(second.index == 2);
+}
