@@ -21,8 +21,10 @@ struct ClassicCorrespondencesOptions {
   double min_disparity = 1.0;
   /// Confidence = exp(-e_lr²/sigma_lr²) · exp(-e_fb²/sigma_fb²), with e_lr the left-right disparity
   /// disagreement and e_fb the forward-backward flow round-trip error. Pixels (working resolution).
-  double sigma_lr = 1.0;
-  double sigma_fb = 1.0;
+  /// Tuned on sfvo_synth sequences (640x192, 80 frames): going from (1, 1) to (0.5, 0.25) lowered
+  /// the ATE from 0.098 m to 0.062 m (docs/inference.md).
+  double sigma_lr = 0.5;
+  double sigma_fb = 0.25;
   /// Correspondences kept per direction, evenly spaced over the valid pixels (0: all).
   int64_t max_points = 6000;
   /// Throws std::invalid_argument naming every field that violates its rule.

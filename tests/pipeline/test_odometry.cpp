@@ -72,11 +72,12 @@ TEST_CASE("classic correspondences track a textured synthetic sequence with boun
   const auto e = run_and_compare(data, std::make_unique<ClassicCorrespondences>());
   INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
                              << to_string(e.summary));
-  // Measured (480x144, seed 21): ATE RMSE 0.118 m over a 24.0 m path (0.5 %), end-point error 0.39 m.
+  // Measured (480x144, seed 21): ATE RMSE 0.048 m over a 24.0 m path (0.2 %), largest position
+  // error 0.147 m (0.6 %).
   CHECK(e.summary.healthy_frames == 30);
   CHECK(e.path_m > 20.0);
-  CHECK(e.rmse_m < 0.02 * e.path_m);
-  CHECK(e.max_m < 0.04 * e.path_m);
+  CHECK(e.rmse_m < 0.01 * e.path_m);
+  CHECK(e.max_m < 0.02 * e.path_m);
 }
 
 namespace {
@@ -118,4 +119,35 @@ TEST_CASE("odometry keeps the previous motion for a frame pair without correspon
   CHECK(second.T_next_cur.isApprox(first.T_next_cur, 1e-12));
   CHECK(second.T_w_c.isApprox(first.T_w_c * first.T_next_cur.inverse(), 1e-12));
   CHECK(second.index == 2);
+}
+
+TEST_CASE("classic confidence down-weights correspondences that contradict the true motion", "[pipeline][classic]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  ClassicCorrespondences source;
+  StageTimings timings;
+  const auto pair = source.pair(*sequence, 1, timings);
+  const Eigen::Isometry3d T_next_cur = sequence->T_w_c(2).inverse() * sequence->T_w_c(1);
+  auto R = torch::empty({3, 3}, torch::kFloat64);
+  auto t = torch::empty({3}, torch::kFloat64);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) R[r][c] = T_next_cur.linear()(r, c);
+    t[r] = T_next_cur.translation()(r);
+  }
+  // Angle between each forward bearing and the direction of R X + t under the true motion.
+  const auto predicted = torch::matmul(pair.forward.points[0], R.t()) + t;  // [N, 3]
+  const auto cosine = (predicted / predicted.norm(2, -1, true) * pair.forward.bearings[0]).sum(-1);
+  const auto angle = torch::acos(cosine.clamp(-1.0, 1.0));  // [N]
+  const auto w = pair.forward.rotation_weights[0];
+  // Outliers: more than 5x the median error (mismatches of SGBM or DIS, occlusions).
+  const auto outlier = (angle > 5.0 * angle.median()).to(torch::kFloat64);
+  const double weighted = (outlier * w).sum().item<double>() / w.sum().item<double>();
+  const double plain = outlier.mean().item<double>();
+  INFO("outlier share at the true motion: confidence-weighted " << weighted << ", unweighted " << plain << " of "
+                                                                 << angle.size(0) << " points");
+  REQUIRE(angle.size(0) > 1000);
+  // Measured: 0.38 % weighted against 1.47 % unweighted; weight mass 0.17 (160x96).
+  CHECK(weighted < 0.5 * plain);
+  CHECK(pair.weight_mass > 0.1);
+  CHECK(pair.weight_mass < 1.0);
 }
