@@ -101,7 +101,7 @@ ClassicCorrespondences::Frame ClassicCorrespondences::prepare(const dataset::Ste
   const cv::Size size = working_size(stereo.left.size());
   Frame f;
   f.index = i;
-  cv::Mat left, right;
+  cv::Mat right;
   cv::resize(stereo.left, f.image, size, 0, 0, cv::INTER_AREA);
   cv::resize(stereo.right, right, size, 0, 0, cv::INTER_AREA);
   f.gray = to_gray(f.image);

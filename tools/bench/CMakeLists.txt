@@ -1,8 +1,13 @@
-sfvo_add_executable(sfvo_bench
-  SOURCES
-    main.cpp
-    bench_pnp.cpp
-  DEPS sfvo::solver sfvo::geometry sfvo::core cxxopts::cxxopts ${OpenCV_LIBS})
-if(NOT SFVO_SOLVER_ONLY)
-  target_compile_definitions(sfvo_bench PRIVATE SFVO_HAVE_OPENCV=1)
+set(_bench_sources main.cpp bench_pnp.cpp bench_match.cpp)
+if(NOT SFVO_WITHOUT_OPENCV)
+  list(APPEND _bench_sources bench_loader.cpp)
+endif()
+sfvo_add_executable(sfvo_bench SOURCES ${_bench_sources}
+  DEPS sfvo::solver sfvo::geometry sfvo::unimatch sfvo::checkpoint sfvo::core cxxopts::cxxopts)
+if(NOT SFVO_WITHOUT_OPENCV)
+  target_link_libraries(sfvo_bench PRIVATE sfvo::dataset ${OpenCV_LIBS})
+  target_compile_definitions(sfvo_bench PRIVATE SFVO_FULL_BUILD=1)
+endif()
+if(SFVO_TORCH_HAS_CUDA)
+  target_compile_definitions(sfvo_bench PRIVATE SFVO_BENCH_CUDA_STATS)
 endif()
