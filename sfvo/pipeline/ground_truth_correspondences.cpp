@@ -32,7 +32,8 @@ namespace {
 
 GroundTruthCorrespondences::Frame GroundTruthCorrespondences::load(const dataset::StereoSequence& sequence,
                                                                    size_t i) const {
-  const auto gt = sequence.dense_ground_truth(i);
+  using Field = dataset::DenseGroundTruth::Field;
+  const auto gt = sequence.dense_ground_truth(i, Field::kDisparity | Field::kFlowForward | Field::kFlowBackward);
   Frame f;
   f.index = i;
   if (!gt.disparity) missing(sequence, i, "disparity");
