@@ -28,6 +28,8 @@ if(NOT SFVO_WITHOUT_OPENCV)
   add_subdirectory(sfvo/loss)
   add_subdirectory(sfvo/training)
   add_subdirectory(sfvo/config)
+  add_subdirectory(sfvo/pipeline)
+  add_subdirectory(infer)
 endif()
 
 if(SFVO_BUILD_TOOLS)

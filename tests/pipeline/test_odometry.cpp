@@ -1,0 +1,153 @@
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "sfvo/dataset/open_sequence.h"
+#include "sfvo/eval/trajectory_io.h"
+#include "sfvo/eval/umeyama.h"
+#include "sfvo/pipeline/classic_correspondences.h"
+#include "sfvo/pipeline/ground_truth_correspondences.h"
+#include "sfvo/pipeline/run_sequence.h"
+#include "tests/pipeline/sequence_fixture.h"
+#include "tests/support.h"
+
+using namespace sfvo;
+using namespace sfvo::pipeline;
+
+namespace {
+
+struct Errors {
+  double max_m = 0.0;   // largest position error, no alignment (both start at the ground truth)
+  double rmse_m = 0.0;  // ATE RMSE after SE(3) alignment
+  double path_m = 0.0;  // ground-truth path length
+  RunSummary summary;
+};
+
+Errors run_and_compare(const test::SyntheticKitti& data, std::unique_ptr<CorrespondenceSource> source,
+                       PnpMode mode = PnpMode::kDecoupled) {
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  OdometryOptions options;
+  options.solver.mode = mode;
+  Odometry odometry(options, std::move(source));
+  RunOptions run;
+  run.trajectory_path = test::make_temp_dir("sfvo_odometry") + "/traj.txt";
+  run.progress = false;
+  Errors e;
+  e.summary = run_sequence(*sequence, odometry, run);
+  const auto estimate = eval::read_trajectory(run.trajectory_path, eval::TrajectoryFormat::kKitti);
+  REQUIRE(estimate.size() == sequence->size());
+  eval::Trajectory gt;
+  for (size_t i = 0; i < sequence->size(); ++i) gt.T_w_c.push_back(sequence->T_w_c(i));
+  const auto aligned = eval::transformed(estimate, eval::align_positions(gt, estimate, eval::Alignment::kSe3));
+  double sum2 = 0.0;
+  for (size_t i = 0; i < gt.size(); ++i) {
+    e.max_m = std::max(e.max_m, (estimate.position(i) - gt.position(i)).norm());
+    sum2 += (aligned.position(i) - gt.position(i)).squaredNorm();
+    if (i > 0) e.path_m += (gt.position(i) - gt.position(i - 1)).norm();
+  }
+  e.rmse_m = std::sqrt(sum2 / gt.size());
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("ground-truth correspondences track a synthetic sequence to under 1 cm over 30 frames with either solver", "[pipeline][gt]") {
+  const auto& data = test::synthetic_kitti(31, 480, 144, 21);
+  const auto e = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>());
+  INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
+                             << to_string(e.summary));
+  // Measured (480x144, seed 21): largest position error 36 µm over a 24.0 m path.
+  CHECK(e.summary.healthy_frames == 30);
+  CHECK(e.path_m > 20.0);
+  CHECK(e.max_m < 0.01);
+  // The coupled Gauss-Newton baseline on the same (rendered once per process) sequence.
+  const auto coupled = run_and_compare(data, std::make_unique<GroundTruthCorrespondences>(), PnpMode::kCoupled);
+  INFO("coupled: max position error " << coupled.max_m << " m; " << to_string(coupled.summary));
+  CHECK(coupled.max_m < 0.01);
+}
+
+TEST_CASE("classic correspondences track a textured synthetic sequence with bounded error", "[pipeline][classic]") {
+  const auto& data = test::synthetic_kitti(31, 480, 144, 21);
+  const auto e = run_and_compare(data, std::make_unique<ClassicCorrespondences>());
+  INFO("max position error " << e.max_m << " m, ATE RMSE " << e.rmse_m << " m over " << e.path_m << " m; "
+                             << to_string(e.summary));
+  // Measured (480x144, seed 21): ATE RMSE 0.048 m over a 24.0 m path (0.2 %), largest position
+  // error 0.147 m (0.6 %).
+  CHECK(e.summary.healthy_frames == 30);
+  CHECK(e.path_m > 20.0);
+  CHECK(e.rmse_m < 0.01 * e.path_m);
+  CHECK(e.max_m < 0.02 * e.path_m);
+}
+
+namespace {
+
+// Ground truth for the first pair, then nothing: the second frame pair has no correspondences.
+class FailingAfterFirstPair : public CorrespondenceSource {
+ public:
+  std::string name() const override { return "failing"; }
+  FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override {
+    FramePair p = gt_.pair(sequence, i, timings);
+    if (i == 0) return p;
+    auto empty = [](const Correspondences& c) {
+      return Correspondences{c.points.narrow(1, 0, 0), c.bearings.narrow(1, 0, 0), c.rotation_weights.narrow(1, 0, 0), {}, {}};
+    };
+    p.forward = empty(p.forward);
+    p.backward = empty(p.backward);
+    p.weight_mass = 0.0;
+    return p;
+  }
+
+ private:
+  GroundTruthCorrespondences gt_;
+};
+
+}  // namespace
+
+TEST_CASE("odometry keeps the previous motion for a frame pair without correspondences", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  Odometry odometry(OdometryOptions{}, std::make_unique<FailingAfterFirstPair>());
+  odometry.reset(0, sequence->T_w_c(0));
+  const auto first = odometry.step(*sequence);
+  REQUIRE(first.healthy);
+  CHECK(first.covariance_valid);
+  const auto second = odometry.step(*sequence);
+  CHECK_FALSE(second.healthy);
+  CHECK_FALSE(second.solver_valid);
+  CHECK(second.correspondences == 0);
+  CHECK(second.T_next_cur.isApprox(first.T_next_cur, 1e-12));
+  CHECK(second.T_w_c.isApprox(first.T_w_c * first.T_next_cur.inverse(), 1e-12));
+  CHECK(second.index == 2);
+}
+
+TEST_CASE("classic confidence down-weights correspondences that contradict the true motion", "[pipeline][classic]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  ClassicCorrespondences source;
+  StageTimings timings;
+  const auto pair = source.pair(*sequence, 1, timings);
+  const Eigen::Isometry3d T_next_cur = sequence->T_w_c(2).inverse() * sequence->T_w_c(1);
+  auto R = torch::empty({3, 3}, torch::kFloat64);
+  auto t = torch::empty({3}, torch::kFloat64);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) R[r][c] = T_next_cur.linear()(r, c);
+    t[r] = T_next_cur.translation()(r);
+  }
+  // Angle between each forward bearing and the direction of R X + t under the true motion.
+  const auto predicted = torch::matmul(pair.forward.points[0], R.t()) + t;  // [N, 3]
+  const auto cosine = (predicted / predicted.norm(2, -1, true) * pair.forward.bearings[0]).sum(-1);
+  const auto angle = torch::acos(cosine.clamp(-1.0, 1.0));  // [N]
+  const auto w = pair.forward.rotation_weights[0];
+  // Outliers: more than 5x the median error (mismatches of SGBM or DIS, occlusions).
+  const auto outlier = (angle > 5.0 * angle.median()).to(torch::kFloat64);
+  const double weighted = (outlier * w).sum().item<double>() / w.sum().item<double>();
+  const double plain = outlier.mean().item<double>();
+  INFO("outlier share at the true motion: confidence-weighted " << weighted << ", unweighted " << plain << " of "
+                                                                 << angle.size(0) << " points");
+  REQUIRE(angle.size(0) > 1000);
+  // Measured: 0.38 % weighted against 1.47 % unweighted; weight mass 0.17 (160x96).
+  CHECK(weighted < 0.5 * plain);
+  CHECK(pair.weight_mass > 0.1);
+  CHECK(pair.weight_mass < 1.0);
+}
