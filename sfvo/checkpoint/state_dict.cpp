@@ -111,6 +111,40 @@ void flatten_archive(torch::serialize::InputArchive& archive, const std::string&
   }
 }
 
+// A checkpoint of sfvo/training (docs/training.md): dictionaries "strings", "integers", "floats"
+// and "tensors", the weights under "model/<name>". Its weights and scalar metadata are what an
+// importer needs; optimizer and RNG state stay with the trainer's own loader.
+void read_training_checkpoint(torch::serialize::InputArchive& archive, const c10::IValue& tensors,
+                              const std::string& path, StateDict& state) {
+  state.format = "sfvo-checkpoint";
+  for (const char* name : {"strings", "integers", "floats"}) {
+    c10::IValue dict;
+    if (!archive.try_read(name, dict) || !dict.isGenericDict()) continue;
+    for (const auto& item : dict.toGenericDict()) {
+      if (!item.key().isString()) continue;
+      const auto& value = item.value();
+      std::string text;
+      if (value.isString()) text = value.toStringRef();
+      else if (value.isInt()) text = std::to_string(value.toInt());
+      else if (value.isDouble()) text = std::to_string(value.toDouble());
+      else continue;
+      state.metadata[item.key().toStringRef()] = text;
+    }
+  }
+  const auto format = state.metadata.find("meta/format");
+  if (format == state.metadata.end() || format->second != "sfvo-checkpoint") {
+    throw_input_error(path, "meta/format: expected \"sfvo-checkpoint\" in a training checkpoint, got none");
+  }
+  const std::string prefix = "model/";
+  for (const auto& item : tensors.toGenericDict()) {
+    if (!item.key().isString() || !item.value().isTensor()) {
+      throw_input_error(path, "tensors: expected string keys and tensor values");
+    }
+    const std::string& key = item.key().toStringRef();
+    if (key.compare(0, prefix.size(), prefix) == 0) state.entries.emplace_back(key.substr(prefix.size()), item.value().toTensor());
+  }
+}
+
 }  // namespace
 
 const torch::Tensor* StateDict::find(const std::string& name) const {
@@ -140,6 +174,11 @@ StateDict load_detected(const std::string& magic, const std::string& path,
       torch::serialize::InputArchive archive;
       load_archive(archive);
       StateDict state;
+      c10::IValue tensors;
+      if (archive.try_read("tensors", tensors) && tensors.isGenericDict()) {
+        read_training_checkpoint(archive, tensors, path, state);
+        return state;
+      }
       state.format = "sfvo";
       flatten_archive(archive, "", state);
       return state;

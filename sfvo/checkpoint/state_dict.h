@@ -26,7 +26,8 @@ struct StateDict {
 /// - a torch.save zip (PyTorch >= 1.6, what the official UniMatch checkpoints are): the state dict
 ///   under 'model' (or 'state_dict'), else the top-level dict itself; read by the strict pickle
 ///   reader, never executing anything;
-/// - an SFVO checkpoint written by save_state_dict (a torch::serialize archive, trusted input).
+/// - an SFVO checkpoint written by save_state_dict (a torch::serialize archive, trusted input);
+/// - a training checkpoint of sfvo/training (its "model/" weights, names without the prefix).
 /// Tensors are on the CPU. Throws InputError naming the file for anything else, including legacy
 /// (pre-1.6) torch.save files, truncated or corrupted archives and non-tensor state-dict entries.
 StateDict load_state_dict(const std::string& path);

@@ -4,7 +4,7 @@ sfvo_add_test(test_training
     test_trainer.cpp
     test_training_log.cpp
     test_distributed.cpp
-  DEPS sfvo::training sfvo::config)
+  DEPS sfvo::training sfvo::config sfvo::checkpoint)
 # One rank of the distributed test, started twice by it.
 sfvo_add_executable(sfvo_test_distributed_rank SOURCES distributed_rank_main.cpp DEPS sfvo::training)
 target_compile_definitions(test_training PRIVATE

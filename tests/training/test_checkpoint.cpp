@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "sfvo/checkpoint/state_dict.h"
 #include "sfvo/core/error.h"
 #include "sfvo/training/checkpoint.h"
 #include "tests/support.h"
@@ -194,4 +195,25 @@ TEST_CASE("a checkpoint's entries can be read without its module, under the docu
   size_t model_entries = 0;
   for (const auto& entry : contents.tensors) model_entries += entry.first.rfind("model/", 0) == 0;
   CHECK(model_entries == 5);  // 4 parameters and 1 buffer
+}
+
+TEST_CASE("the checkpoint importer reads a training checkpoint's weights by their module names", "[training][checkpoint]") {
+  torch::manual_seed(5);
+  TinyNet net;
+  auto optimizer = stepped_optimizer(net);
+  TrainingProgress progress;
+  progress.step = 3;
+  const std::string path = sfvo::test::make_temp_dir("ckpt_import") + "/run.ckpt";
+  save_checkpoint(path, *net, &optimizer, progress);
+  const auto state = sfvo::checkpoint::load_state_dict(path);
+  CHECK(state.format == "sfvo-checkpoint");
+  CHECK(state.metadata.at("meta/step") == "3");
+  size_t parameters = 0;
+  for (const auto& item : net->named_parameters()) {
+    const torch::Tensor* stored = state.find(item.key());
+    REQUIRE(stored != nullptr);
+    CHECK(torch::equal(*stored, item.value()));
+    ++parameters;
+  }
+  CHECK(parameters > 0);
 }
