@@ -52,18 +52,13 @@ void check_gradients(sfvo::PnpMode mode) {
   for (size_t k = 0; k < inputs.size(); ++k) {
     for (int sample = 0; sample < 6; ++sample) {
       const int64_t index = (sample * 7 + 3) % inputs[k]->numel();
+      // The problem with input k perturbed at one entry (the copy shares every other tensor).
       auto evaluate = [&](double delta) {
         torch::NoGradGuard no_grad;
         auto problem = data.problem;
-        for (size_t j = 0; j < inputs.size(); ++j) {
-          // Rebuild the problem with input k perturbed at one entry.
-          torch::Tensor* field = nullptr;
-          for (auto* c : {&problem.forward, &problem.backward}) {
-            for (auto* f : {&c->points, &c->bearings, &c->rotation_weights, &c->translation_weights}) {
-              if (f->defined() && f->is_same(*inputs[j])) field = f;
-            }
-          }
-          if (j == k) {
+        for (auto* c : {&problem.forward, &problem.backward}) {
+          for (auto* field : {&c->points, &c->bearings, &c->rotation_weights, &c->translation_weights}) {
+            if (!field->defined() || !field->is_same(*inputs[k])) continue;
             auto perturbed = field->detach().clone();
             perturbed.view(-1)[index] += delta;
             *field = perturbed;
