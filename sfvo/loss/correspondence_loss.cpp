@@ -31,8 +31,10 @@ torch::Tensor upsample_pixels(const torch::Tensor& field, int64_t H, int64_t W) 
   return torch::cat({up.narrow(1, 0, 1) * sx, up.narrow(1, 1, 1) * sy}, 1);
 }
 
-torch::Tensor masked_ssim_loss(const torch::Tensor& reference, const Warped& warped, bool erode) {
+torch::Tensor masked_ssim_loss(const torch::Tensor& reference, const Warped& warped, bool erode,
+                               const torch::Tensor& keep = {}) {
   torch::Tensor mask = warped.in_bounds;  // [B, 1, H, W]
+  if (keep.defined()) mask = mask * (keep > 0).to(mask.scalar_type());
   if (erode) mask = -F::max_pool2d(-mask, F::MaxPool2dFuncOptions(3).stride(1).padding(1));
   return masked_mean(ssim_loss_map(reference, warped.image), mask);
 }
@@ -69,6 +71,28 @@ LossTerms correspondence_loss(const CorrespondenceInputs& in, const Corresponden
   terms.add("stereo_t", masked_ssim_loss(left_t, warp_by_disparity(right_t, fields[2]), options.erode_mask));
   terms.add("stereo_t1", masked_ssim_loss(left_t1, warp_by_disparity(right_t1, fields[3]), options.erode_mask));
   return terms;
+}
+
+torch::Tensor flow_warp_loss(const torch::Tensor& reference, const torch::Tensor& source, const torch::Tensor& flow,
+                             const torch::Tensor& mask, const CorrespondenceLossOptions& options) {
+  check_image("source", source, reference);
+  TORCH_CHECK(flow.dim() == 4 && flow.size(1) == 2 && flow.size(0) == reference.size(0),
+              "flow_warp_loss: expected flow [B, 2, h, w] with B = ", reference.size(0), ", got ", flow.sizes());
+  if (mask.defined()) check_field("mask", mask, 1, flow);
+  const int64_t h = flow.size(2), w = flow.size(3), H = reference.size(2), W = reference.size(3);
+  if (h == H && w == W) return masked_ssim_loss(reference, warp_by_flow(source, flow), options.erode_mask, mask);
+  if (options.resolution == CorrespondenceResolution::kFlow) {
+    auto area = [&](const torch::Tensor& image) {
+      return F::adaptive_avg_pool2d(image, F::AdaptiveAvgPool2dFuncOptions({h, w}));
+    };
+    return masked_ssim_loss(area(reference), warp_by_flow(area(source), flow), options.erode_mask, mask);
+  }
+  torch::Tensor keep;
+  if (mask.defined()) {
+    keep = F::interpolate((mask > 0).to(flow.scalar_type()),
+                          F::InterpolateFuncOptions().size(std::vector<int64_t>{H, W}).mode(torch::kNearest));
+  }
+  return masked_ssim_loss(reference, warp_by_flow(source, upsample_pixels(flow, H, W)), options.erode_mask, keep);
 }
 
 }  // namespace sfvo::loss

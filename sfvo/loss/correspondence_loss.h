@@ -36,4 +36,12 @@ struct CorrespondenceInputs {
 /// warped left_t), "stereo_t" (left_t vs warped right_t), "stereo_t1". Empty masks give 0.
 LossTerms correspondence_loss(const CorrespondenceInputs& inputs, const CorrespondenceLossOptions& options = {});
 
+/// The SSIM loss of `reference` against `source` warped by `flow` (source(x + flow(x))), at the
+/// resolution options.resolution selects, averaged over the pixels whose sample lies inside the
+/// image and where `mask` is set (the self-supervised photometric loss warps by the rigid flow of
+/// the predicted pose and depth). Shapes: reference, source [B, C, H, W] in [0, 1]; flow [B, 2, h, w]
+/// in pixels of (h, w); mask [B, 1, h, w] (> 0 kept) or undefined. Empty masks give 0.
+torch::Tensor flow_warp_loss(const torch::Tensor& reference, const torch::Tensor& source, const torch::Tensor& flow,
+                             const torch::Tensor& mask, const CorrespondenceLossOptions& options = {});
+
 }  // namespace sfvo::loss

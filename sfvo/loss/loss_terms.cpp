@@ -7,6 +7,8 @@ void LossTerms::add(const std::string& name, const torch::Tensor& value) {
   total = total.defined() ? total + value : value;
 }
 
+void LossTerms::record(const std::string& name, const torch::Tensor& value) { terms.emplace_back(name, value); }
+
 void LossTerms::add_all(const std::string& prefix, const LossTerms& other) {
   for (const auto& [name, value] : other.terms) terms.emplace_back(prefix + name, value);
   if (other.total.defined()) total = total.defined() ? total + other.total : other.total;

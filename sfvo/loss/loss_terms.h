@@ -16,6 +16,8 @@ struct LossTerms {
 
   /// Appends a term and adds it to total (which starts at the first term added).
   void add(const std::string& name, const torch::Tensor& value);
+  /// Appends a diagnostic that is logged with the terms but not part of total (e.g. a failure rate).
+  void record(const std::string& name, const torch::Tensor& value);
   /// Appends every term of `other` under "<prefix><name>" and adds its total.
   void add_all(const std::string& prefix, const LossTerms& other);
   /// The term called `name`; throws c10::Error listing the names when there is none.

@@ -2,8 +2,11 @@ set(_model_tests
   test_unimatch_attention.cpp
   test_unimatch_cuda.cpp
   test_unimatch_parity.cpp
-  test_unimatch_sizes.cpp)
-set(_model_deps sfvo::unimatch sfvo::checkpoint sfvo::core)
+  test_unimatch_sizes.cpp
+  test_sfvo_network.cpp
+  test_sfvo_objective.cpp
+  sfvo_test_scene.cpp)
+set(_model_deps sfvo::model sfvo::unimatch sfvo::checkpoint sfvo::core)
 if(NOT SFVO_WITHOUT_OPENCV)
   list(APPEND _model_tests test_unimatch_matcher.cpp)
   list(APPEND _model_deps sfvo::unimatch_io)

@@ -80,7 +80,8 @@ FeatureTransformerImpl::FeatureTransformerImpl(const UniMatchOptions& options) :
 }
 
 FeatureTransformerImpl::Output FeatureTransformerImpl::forward(const torch::Tensor& feature0,
-                                                               const torch::Tensor& feature1) {
+                                                               const torch::Tensor& feature1,
+                                                               std::optional<Task> task) {
   TORCH_CHECK(feature0.dim() == 4 && feature0.sizes() == feature1.sizes() &&
                   feature0.size(1) == options_.feature_channels,
               "FeatureTransformer: expected two [B, ", options_.feature_channels, ", H, W], got ", feature0.sizes(),
@@ -116,7 +117,7 @@ FeatureTransformerImpl::Output FeatureTransformerImpl::forward(const torch::Tens
   auto concat1 = swap(concat0);
   for (size_t i = 0; i < blocks_.size(); ++i) {
     const AttentionSpec& self_spec = (windowed && i % 2 == 1) ? shifted : plain;
-    const AttentionSpec& cross_spec = options_.task == Task::kStereo ? row : self_spec;
+    const AttentionSpec& cross_spec = task.value_or(options_.task) == Task::kStereo ? row : self_spec;
     concat0 = blocks_[i]->forward(concat0, concat1, self_spec, cross_spec);
     if (i + 1 < blocks_.size()) concat1 = swap(concat0);
   }

@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <optional>
+
 #include "sfvo/model/unimatch/attention.h"
 #include "sfvo/model/unimatch/options.h"
 
@@ -67,8 +69,8 @@ class FeatureTransformerImpl : public torch::nn::Module {
   };
 
   /// Shapes: feature0, feature1 [B, C, H, W] (position encoding already added; H, W divisible by
-  /// attn_splits) -> two [B, C, H, W].
-  Output forward(const torch::Tensor& feature0, const torch::Tensor& feature1);
+  /// attn_splits) -> two [B, C, H, W]. `task` selects the cross attention (default: the options').
+  Output forward(const torch::Tensor& feature0, const torch::Tensor& feature1, std::optional<Task> task = {});
 
  private:
   UniMatchOptions options_;

@@ -37,7 +37,8 @@ torch::Tensor UniMatchImpl::position_encoding(int64_t h, int64_t w, const torch:
 
 MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tensor& image1,
                                   const MatchRequest& request) {
-  const bool flow = options_.task == Task::kFlow;
+  const Task task = request.task.value_or(options_.task);
+  const bool flow = task == Task::kFlow;
   const int64_t divisor = options_.size_divisor();
   TORCH_CHECK(image0.dim() == 4 && image0.size(1) == 3 && image0.sizes() == image1.sizes(),
               "UniMatch: expected image0 and image1 [B, 3, H, W] of one shape, got ", image0.sizes(), " and ",
@@ -60,7 +61,7 @@ MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tens
 
   const auto pos = position_encoding(h, w, images.device());  // [C, h, w]
   const auto transformed = transformer->forward(out.backbone_features.narrow(0, 0, b) + pos,
-                                                out.backbone_features.narrow(0, b, b) + pos);
+                                                out.backbone_features.narrow(0, b, b) + pos, task);
   out.feature0 = transformed.feature0;
   out.feature1 = transformed.feature1;
 

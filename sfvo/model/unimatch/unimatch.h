@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <map>
+#include <optional>
 #include <tuple>
 
 #include "sfvo/model/unimatch/backbone.h"
@@ -18,6 +19,9 @@ struct MatchRequest {
   bool bidirectional = false;
   /// Run the convex upsampler (needs UniMatchOptions::with_upsampler).
   bool full_resolution = true;
+  /// The task of this pass when not the model's own: a unified model (one set of weights, as
+  /// UniMatch trains it) matches both stereo and flow, only the attention and matching differ.
+  std::optional<Task> task;
 };
 
 /// The stages of one UniMatch forward pass. B' = 2B for bidirectional flow (forward first), else B.

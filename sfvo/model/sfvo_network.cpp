@@ -1,0 +1,164 @@
+#include "sfvo/model/sfvo_network.h"
+
+#include <sstream>
+#include <stdexcept>
+
+#include "sfvo/geometry/projection.h"
+
+namespace sfvo::model {
+
+void SfvoNetworkOptions::validate() const {
+  std::ostringstream problems;
+  auto add = [&](const std::string& problem) {
+    if (problems.tellp() > 0) problems << "; ";
+    problems << problem;
+  };
+  auto check = [&](const char* prefix, const unimatch::UniMatchOptions& o, unimatch::Task task) {
+    try {
+      o.validate();
+    } catch (const std::exception& e) {
+      add(std::string(prefix) + ": " + e.what());
+    }
+    if (o.task != task) add(std::string(prefix) + ".task = " + unimatch::to_string(o.task) + " violates == " + unimatch::to_string(task));
+    if (o.upsample_factor != 8) add(std::string(prefix) + ".upsample_factor = " + std::to_string(o.upsample_factor) + " violates == 8");
+  };
+  if (!share_unimatch) check("model.stereo", stereo, unimatch::Task::kStereo);
+  check("model.flow", flow, unimatch::Task::kFlow);
+  try {
+    confidence.validate();
+  } catch (const std::exception& e) {
+    add(std::string("model.") + e.what());
+  }
+  if (!(min_disparity > 0) || !std::isfinite(min_disparity))
+    add("model.min_disparity = " + std::to_string(min_disparity) + " violates > 0 and finite");
+  if (problems.tellp() > 0) throw std::invalid_argument(problems.str());
+}
+
+int64_t SfvoNetworkOptions::size_divisor() const {
+  return share_unimatch ? flow.size_divisor() : std::max(stereo.size_divisor(), flow.size_divisor());
+}
+
+torch::Tensor eighth_intrinsics(const torch::Tensor& intrinsics, int64_t factor) {
+  const double s = 1.0 / static_cast<double>(factor);
+  const auto focal = intrinsics.narrow(1, 0, 2) * s;                 // [B, 2]
+  const auto centre = (intrinsics.narrow(1, 2, 2) + 0.5) * s - 0.5;  // [B, 2]
+  return torch::cat({focal, centre}, 1);
+}
+
+SfvoNetworkImpl::SfvoNetworkImpl(const SfvoNetworkOptions& options, const PnpOptions& solver) : options_(options) {
+  options_.validate();
+  if (!options_.share_unimatch) stereo = register_module("stereo", unimatch::UniMatch(options_.stereo));
+  flow = register_module("flow", unimatch::UniMatch(options_.flow));
+  const int64_t stereo_channels =
+      options_.share_unimatch ? options_.flow.feature_channels : options_.stereo.feature_channels;
+  const int64_t maps = solver.mode == PnpMode::kDecoupled ? 2 : 1;
+  confidence = register_module(
+      "confidence", ConfidenceHead(options_.confidence, stereo_channels, options_.flow.feature_channels, maps));
+  solver_ = register_module("solver", PnpSolver(solver));
+}
+
+std::vector<std::string> SfvoNetworkImpl::unimatch_prefixes() const {
+  if (options_.share_unimatch) return {"flow."};
+  return {"stereo.", "flow."};
+}
+
+namespace {
+
+void check_inputs(const SfvoInputs& in, int64_t divisor) {
+  const auto& ref = in.left_t;
+  TORCH_CHECK(ref.defined() && ref.dim() == 4 && ref.size(1) == 3, "SfvoNetwork: expected left_t [B, 3, H, W], got ",
+              ref.defined() ? ref.sizes() : c10::IntArrayRef{});
+  TORCH_CHECK(ref.is_floating_point(), "SfvoNetwork: expected floating-point images, got ", ref.scalar_type());
+  for (const auto& [name, t] : {std::pair{"right_t", in.right_t}, std::pair{"left_t1", in.left_t1},
+                                std::pair{"right_t1", in.right_t1}}) {
+    TORCH_CHECK(t.defined() && t.sizes() == ref.sizes() && t.scalar_type() == ref.scalar_type() &&
+                    t.device() == ref.device(),
+                "SfvoNetwork: expected ", name, " like left_t ", ref.sizes(), " ", ref.scalar_type(), " on ",
+                ref.device(), ", got ", t.defined() ? t.sizes() : c10::IntArrayRef{});
+  }
+  TORCH_CHECK(ref.size(2) % divisor == 0 && ref.size(3) % divisor == 0, "SfvoNetwork: expected H and W multiples of ",
+              divisor, ", got ", ref.size(2), "x", ref.size(3));
+  const int64_t b = ref.size(0);
+  TORCH_CHECK(in.intrinsics.defined() && in.intrinsics.dim() == 2 && in.intrinsics.size(0) == b &&
+                  in.intrinsics.size(1) == 4 && in.intrinsics.device() == ref.device(),
+              "SfvoNetwork: expected intrinsics [", b, ", 4] on ", ref.device(), ", got ",
+              in.intrinsics.defined() ? in.intrinsics.sizes() : c10::IntArrayRef{});
+  TORCH_CHECK(in.baseline_m.defined() && in.baseline_m.dim() == 1 && in.baseline_m.size(0) == b &&
+                  in.baseline_m.device() == ref.device(),
+              "SfvoNetwork: expected baseline_m [", b, "] on ", ref.device(), ", got ",
+              in.baseline_m.defined() ? in.baseline_m.sizes() : c10::IntArrayRef{});
+}
+
+// The log depth of valid pixels (0 elsewhere) and the validity as a float map, for the head.
+std::pair<torch::Tensor, torch::Tensor> depth_fields(const DenseDirection& d, int64_t b, int64_t h, int64_t w) {
+  const auto z = d.points.select(2, 2).view({b, 1, h, w});  // [B, 1, h, w]
+  const auto valid = d.valid.view({b, 1, h, w});
+  const auto log_depth = torch::where(valid, torch::log(z.clamp_min(1e-6)), torch::zeros_like(z));
+  return {log_depth, valid.to(z.scalar_type())};
+}
+
+}  // namespace
+
+SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
+  check_inputs(in, options_.size_divisor());
+  const int64_t b = in.left_t.size(0);
+  const auto options = in.left_t.options();
+  const auto intrinsics = in.intrinsics.to(options.dtype());
+  const auto baseline = in.baseline_m.to(options.dtype());
+
+  // Stereo on both frames in one batch: [t; t+1].
+  unimatch::MatchRequest stereo_request;
+  stereo_request.full_resolution = false;
+  stereo_request.task = unimatch::Task::kStereo;
+  const auto stereo_out = stereo_model()->forward(unimatch::normalize_imagenet(torch::cat({in.left_t, in.left_t1}, 0)),
+                                                  unimatch::normalize_imagenet(torch::cat({in.right_t, in.right_t1}, 0)),
+                                                  stereo_request);
+  // Forward and backward flow in one pass: [fw; bw].
+  unimatch::MatchRequest flow_request;
+  flow_request.full_resolution = false;
+  flow_request.bidirectional = true;
+  flow_request.task = unimatch::Task::kFlow;
+  const auto flow_out = flow->forward(in.left_t, in.left_t1, flow_request);
+
+  SfvoOutput out;
+  out.disparity_t = stereo_out.propagated.narrow(0, 0, b);   // [B, 1, h, w]
+  out.disparity_t1 = stereo_out.propagated.narrow(0, b, b);  // [B, 1, h, w]
+  out.flow_forward = flow_out.propagated.narrow(0, 0, b);    // [B, 2, h, w]
+  out.flow_backward = flow_out.propagated.narrow(0, b, b);   // [B, 2, h, w]
+  out.intrinsics = eighth_intrinsics(intrinsics, options_.flow.upsample_factor);
+  out.correspondences = dense_correspondences(out.disparity_t, out.disparity_t1, out.flow_forward, out.flow_backward,
+                                              out.intrinsics, baseline, options_.min_disparity);
+  const int64_t h = out.disparity_t.size(2), w = out.disparity_t.size(3);
+
+  FrameEvidence frame_t, frame_t1;
+  frame_t.stereo_features = stereo_out.feature0.narrow(0, 0, b);
+  frame_t1.stereo_features = stereo_out.feature0.narrow(0, b, b);
+  frame_t.flow_features = flow_out.feature0;
+  frame_t1.flow_features = flow_out.feature1;
+  frame_t.flow = out.flow_forward;
+  frame_t1.flow = out.flow_backward;
+  frame_t.disparity = out.disparity_t;
+  frame_t1.disparity = out.disparity_t1;
+  std::tie(frame_t.log_depth, frame_t.valid) = depth_fields(out.correspondences.forward, b, h, w);
+  std::tie(frame_t1.log_depth, frame_t1.valid) = depth_fields(out.correspondences.backward, b, h, w);
+  out.confidence = confidence->forward(frame_t, frame_t1);
+
+  auto direction = [&](const DenseDirection& d, const torch::Tensor& w_rotation, const torch::Tensor& w_translation) {
+    Correspondences c;
+    c.points = d.points;
+    c.bearings = d.bearings;
+    c.mask = d.valid;
+    c.rotation_weights = w_rotation.flatten(1);  // [B, h*w]
+    if (w_translation.defined()) c.translation_weights = w_translation.flatten(1);
+    return c;
+  };
+  PnpProblem problem;
+  problem.forward = direction(out.correspondences.forward, out.confidence.rotation_forward,
+                              out.confidence.translation_forward);
+  problem.backward = direction(out.correspondences.backward, out.confidence.rotation_backward,
+                               out.confidence.translation_backward);
+  out.pose = solver_->forward(problem, in.R_init, in.t_init);
+  return out;
+}
+
+}  // namespace sfvo::model

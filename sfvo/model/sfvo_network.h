@@ -1,0 +1,93 @@
+#pragma once
+
+#include <torch/torch.h>
+
+#include "sfvo/geometry/dense_correspondences.h"
+#include "sfvo/model/confidence_head.h"
+#include "sfvo/model/unimatch/unimatch.h"
+#include "sfvo/solver/pnp.h"
+
+namespace sfvo::model {
+
+/// Hyper-parameters of the SFVO network (paper §III). The solver's options are the experiment's
+/// `solver` section; everything else is here (config section `model`).
+struct SfvoNetworkOptions {
+  /// The stereo and flow UniMatch models (scale 1, 1/8 outputs; the upsampler is not built).
+  unimatch::UniMatchOptions stereo = [] {
+    unimatch::UniMatchOptions o;
+    o.task = unimatch::Task::kStereo;
+    o.with_upsampler = false;
+    return o;
+  }();
+  unimatch::UniMatchOptions flow = [] {
+    unimatch::UniMatchOptions o;
+    o.task = unimatch::Task::kFlow;
+    o.with_upsampler = false;
+    return o;
+  }();
+  /// One UniMatch (the flow model's weights and options) for both tasks, as the unified model.
+  bool share_unimatch = false;
+  ConfidenceHeadOptions confidence;
+  /// Pixels whose 1/8-resolution disparity is below this carry no depth (too far or unmatched).
+  double min_disparity = 0.1;
+
+  /// Throws std::invalid_argument naming every field that violates its rule.
+  void validate() const;
+  /// Image width and height must be multiples of this.
+  int64_t size_divisor() const;
+};
+
+/// Two rectified stereo frames and their camera. Images [B, 3, H, W] float RGB in [0, 255] (H, W
+/// multiples of SfvoNetworkOptions::size_divisor()); intrinsics [B, 4] (fx, fy, cx, cy) in pixels of
+/// the images; baseline_m [B]. R_init [B, 3, 3], t_init [B, 3] warm-start the solver (the previous
+/// frame's motion at test time; identity when undefined).
+struct SfvoInputs {
+  torch::Tensor left_t, right_t, left_t1, right_t1;
+  torch::Tensor intrinsics;
+  torch::Tensor baseline_m;
+  torch::Tensor R_init, t_init;
+};
+
+/// Everything one forward pass computes, at the 1/8 resolution (h, w) = (H/8, W/8).
+struct SfvoOutput {
+  torch::Tensor disparity_t, disparity_t1;  ///< [B, 1, h, w], 1/8 pixels (left view)
+  torch::Tensor flow_forward;               ///< [B, 2, h, w], 1/8 pixels, left t -> left t+1
+  torch::Tensor flow_backward;              ///< [B, 2, h, w], left t+1 -> left t
+  torch::Tensor intrinsics;                 ///< [B, 4] at 1/8
+  DenseCorrespondences correspondences;     ///< [B, h*w, ...] both directions (dense_correspondences.h)
+  ConfidenceMaps confidence;                ///< [B, 1, h, w] each
+  PnpSolution pose;                         ///< T_t1_t: X_{t+1} = R X_t + t
+};
+
+/// The SFVO network (paper Fig. 2): UniMatch stereo on frames t and t+1 and bidirectional flow
+/// between the left images, at 1/8 and without upsampling; depth Z = fx·b/δ; dense forward and
+/// backward 3D-2D correspondences; the confidence head's four maps; the bidirectional PnP.
+/// End-to-end differentiable. Keys: stereo.* (absent when shared), flow.*, confidence.*.
+class SfvoNetworkImpl : public torch::nn::Module {
+ public:
+  SfvoNetworkImpl(const SfvoNetworkOptions& options, const PnpOptions& solver);
+
+  /// Throws c10::Error naming the input on a shape, dtype or device mismatch.
+  SfvoOutput forward(const SfvoInputs& inputs);
+
+  const SfvoNetworkOptions& options() const { return options_; }
+  unimatch::UniMatch& stereo_model() { return options_.share_unimatch ? flow : stereo; }
+  unimatch::UniMatch& flow_model() { return flow; }
+  PnpSolver& solver() { return solver_; }
+  /// Parameter-name prefixes of the UniMatch models and of the confidence head (freezing).
+  std::vector<std::string> unimatch_prefixes() const;
+  std::vector<std::string> head_prefixes() const { return {"confidence."}; }
+
+ private:
+  SfvoNetworkOptions options_;
+  unimatch::UniMatch stereo{nullptr}, flow{nullptr};
+  ConfidenceHead confidence{nullptr};
+  PnpSolver solver_{nullptr};
+};
+TORCH_MODULE(SfvoNetwork);
+
+/// The intrinsics of the 1/8 grid: pixel centres stay pixel centres, c' = (c + 0.5)/8 − 0.5.
+/// Shapes: [B, 4] -> [B, 4].
+torch::Tensor eighth_intrinsics(const torch::Tensor& intrinsics, int64_t factor = 8);
+
+}  // namespace sfvo::model

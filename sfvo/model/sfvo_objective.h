@@ -1,0 +1,60 @@
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+
+#include "sfvo/loss/loss_terms.h"
+#include "sfvo/loss/sfvo_loss.h"
+#include "sfvo/model/sfvo_network.h"
+
+namespace sfvo::model {
+
+/// What the training loss learns from.
+enum class Supervision {
+  kPose,  ///< ground-truth relative poses: L = L_corr + L_trans + L_rot + L_conf (paper §III-E)
+  kSelf,  ///< none (a new rig): L = L_corr + λ·L_photo + L_conf^ref, L_photo warping by the predicted pose and depth
+};
+
+std::string to_string(Supervision value);
+Supervision supervision_from_string(const std::string& name);  ///< "pose" | "self"; throws naming the value
+
+/// Options of the training objective (config section `loss`).
+struct ObjectiveOptions {
+  Supervision supervision = Supervision::kPose;
+  loss::SfvoLossOptions terms;
+  /// λ of the self-supervised photometric term.
+  double photometric_weight = 1.0;
+  /// Throws std::invalid_argument naming every field that violates its rule.
+  void validate() const;
+};
+
+/// The confidence-loss inputs of one direction (loss::ConfidenceDirection) from a forward pass and
+/// that direction's ground-truth motion (source into target). X_tgt is the target frame's point
+/// map sampled at each correspondence's end pixel, valid where both depths are; the Wahba pairs are
+/// a = norm(X_src), c = norm((bᵀX̂) b − t_gt) with X̂ = R_gt X_src + t_gt, so a correct match has
+/// R_gt a = c. The geometry is detached: these losses teach the weights, not the depth or flow.
+/// Shapes: R_gt [B, 3, 3], t_gt [B, 3].
+loss::ConfidenceDirection confidence_direction(const DenseDirection& direction, const DenseDirection& target,
+                                               const torch::Tensor& flow, const torch::Tensor& w_rotation,
+                                               const torch::Tensor& w_translation, const torch::Tensor& R_gt,
+                                               const torch::Tensor& t_gt);
+
+/// The supervised loss (paper §III-E) of a forward pass against the ground-truth motion
+/// T_next_cur [B, 4, 4] (any float dtype), plus the diagnostic terms "solver_invalid" (the share of
+/// problems the solver flagged) that are logged but not added to the total.
+/// Throws c10::Error on shape mismatches.
+loss::LossTerms supervised_loss(const SfvoInputs& inputs, const SfvoOutput& output, const torch::Tensor& T_next_cur,
+                                const loss::SfvoLossOptions& options = {});
+
+/// The self-supervised loss: L_corr + λ·(L_photo,fwd + L_photo,bwd) + L_conf^ref, where L_photo
+/// is the SSIM loss of each left image against the other warped by the rigid flow of the
+/// predicted motion and depth (pixels in front of the camera and inside the image).
+loss::LossTerms self_supervised_loss(const SfvoInputs& inputs, const SfvoOutput& output,
+                                     const ObjectiveOptions& options = {});
+
+/// supervised_loss or self_supervised_loss by options.supervision (T_next_cur unused for kSelf).
+loss::LossTerms objective(const SfvoInputs& inputs, const SfvoOutput& output, const torch::Tensor& T_next_cur,
+                          const ObjectiveOptions& options);
+
+}  // namespace sfvo::model

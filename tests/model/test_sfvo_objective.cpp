@@ -1,0 +1,106 @@
+// The glue between the network's outputs and the losses, against values computed by hand.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "sfvo/geometry/dense_correspondences.h"
+#include "sfvo/loss/confidence_loss.h"
+#include "sfvo/model/sfvo_objective.h"
+#include "tests/model/sfvo_test_scene.h"
+
+namespace {
+
+constexpr double kFx = 20.0, kBaseline = 0.5;
+constexpr int64_t kH = 12, kW = 16;
+
+torch::Tensor intrinsics() { return torch::tensor({kFx, kFx, (kW - 1) / 2.0, (kH - 1) / 2.0}, torch::kFloat64).view({1, 4}); }
+
+// Flow of the fronto-parallel plane Z = z0 seen after moving `forward` along the optical axis:
+// pixels scale about the principal point by z0 / (z0 - forward).
+torch::Tensor zoom_flow(double z0, double forward) {
+  const double s = z0 / (z0 - forward) - 1.0;
+  const auto u = torch::arange(kW, torch::kFloat64).view({1, kW}).expand({kH, kW}) - (kW - 1) / 2.0;
+  const auto v = torch::arange(kH, torch::kFloat64).view({kH, 1}).expand({kH, kW}) - (kH - 1) / 2.0;
+  return torch::stack({u * s, v * s}, 0).unsqueeze(0);  // [1, 2, H, W]
+}
+
+torch::Tensor disparity_of(double z) { return torch::full({1, 1, kH, kW}, kFx * kBaseline / z, torch::kFloat64); }
+
+}  // namespace
+
+TEST_CASE("exact correspondences have zero confidence translation and rotation residuals", "[model][objective]") {
+  const double z0 = 10.0, forward = 1.0;
+  const auto source = sfvo::dense_direction(disparity_of(z0), zoom_flow(z0, forward), intrinsics(),
+                                            torch::tensor({kBaseline}, torch::kFloat64), 0.01);
+  const auto target = sfvo::dense_direction(disparity_of(z0 - forward), zoom_flow(z0 - forward, -forward), intrinsics(),
+                                            torch::tensor({kBaseline}, torch::kFloat64), 0.01);
+  const auto R = torch::eye(3, torch::kFloat64).unsqueeze(0);
+  const auto t = torch::tensor({0.0, 0.0, -forward}, torch::kFloat64).view({1, 3});
+  const auto w = torch::full({1, 1, kH, kW}, 0.7, torch::kFloat64);
+  const auto d = sfvo::model::confidence_direction(source, target, zoom_flow(z0, forward), w, w, R, t);
+  CHECK(d.mask.sum().item<double>() > 0.5 * kH * kW);
+  CHECK(sfvo::loss::confidence_translation_loss(d.w_translation, d.mask, d.X_src, d.X_tgt, R, t).item<double>() ==
+        Approx(0.0).margin(1e-9));
+  // acos near 1 is clamped (ConfidenceLossOptions::cos_clamp): sqrt(2e-7) rad is the floor.
+  CHECK(sfvo::loss::confidence_rotation_loss(d.w_rotation, d.mask, d.a, d.c, R).item<double>() ==
+        Approx(0.0).margin(1e-3));
+}
+
+TEST_CASE("a one-pixel flow error shows as log(1 + Z' / fx) in the confidence translation loss", "[model][objective]") {
+  const double z0 = 10.0, forward = 1.0, z1 = z0 - forward;
+  auto flow = zoom_flow(z0, forward);
+  flow.select(1, 0).add_(1.0);  // every match one pixel to the right
+  const auto source = sfvo::dense_direction(disparity_of(z0), flow, intrinsics(), torch::tensor({kBaseline}, torch::kFloat64), 0.01);
+  const auto target = sfvo::dense_direction(disparity_of(z1), zoom_flow(z1, -forward), intrinsics(),
+                                            torch::tensor({kBaseline}, torch::kFloat64), 0.01);
+  const auto R = torch::eye(3, torch::kFloat64).unsqueeze(0);
+  const auto t = torch::tensor({0.0, 0.0, -forward}, torch::kFloat64).view({1, 3});
+  const auto w = torch::full({1, 1, kH, kW}, 0.5, torch::kFloat64);
+  const auto d = sfvo::model::confidence_direction(source, target, flow, w, w, R, t);
+  // The matched target point sits z1 / fx metres to the right of the true one: |t_i - t| = z1 / fx.
+  CHECK(sfvo::loss::confidence_translation_loss(d.w_translation, d.mask, d.X_src, d.X_tgt, R, t).item<double>() ==
+        Approx(std::log1p(z1 / kFx)).epsilon(1e-9));
+  // The Wahba pair misses by the angle of one pixel seen from the point's bearing (about 1 / fx).
+  const double angle = sfvo::loss::confidence_rotation_loss(d.w_rotation, d.mask, d.a, d.c, R).item<double>();
+  CHECK(angle > 0.5 / kFx);
+  CHECK(angle < 1.2 / kFx);
+}
+
+TEST_CASE("the photometric term with the true motion equals the flow term of the exact flow", "[model][objective]") {
+  auto scene = sfvo::test::plane_scene(64, 128, 8.0, 0.5, 4);
+  const auto K8 = sfvo::model::eighth_intrinsics(scene.inputs.intrinsics);
+  const double fx8 = K8[0][0].item<double>();
+  const double z0 = 8.0, z1 = 7.5;
+  // Exact 1/8 fields of the plane: disparity fx b / Z, zoom flow about the principal point.
+  const int64_t h = 8, w = 16;
+  const double cx8 = K8[0][2].item<double>(), cy8 = K8[0][3].item<double>();
+  auto zoom = [&](double s) {
+    const auto u = torch::arange(w, torch::kFloat32).view({1, w}).expand({h, w}) - cx8;
+    const auto v = torch::arange(h, torch::kFloat32).view({h, 1}).expand({h, w}) - cy8;
+    return torch::stack({u * s, v * s}, 0).unsqueeze(0);
+  };
+  sfvo::model::SfvoOutput out;
+  out.disparity_t = torch::full({1, 1, h, w}, static_cast<float>(fx8 * 0.5 / z0));
+  out.disparity_t1 = torch::full({1, 1, h, w}, static_cast<float>(fx8 * 0.5 / z1));
+  out.flow_forward = zoom(z0 / z1 - 1.0);
+  out.flow_backward = zoom(z1 / z0 - 1.0);
+  out.intrinsics = K8;
+  out.correspondences = sfvo::dense_correspondences(out.disparity_t, out.disparity_t1, out.flow_forward,
+                                                    out.flow_backward, K8, scene.inputs.baseline_m, 0.01);
+  const auto ones = torch::full({1, 1, h, w}, 0.5f);
+  out.confidence = {ones, ones, ones, ones};
+  out.pose.R_next_cur = torch::eye(3).unsqueeze(0);
+  out.pose.t_next_cur = torch::tensor({0.0f, 0.0f, -0.5f}).view({1, 3});
+  out.pose.valid = torch::ones({1}, torch::kBool);
+  sfvo::model::ObjectiveOptions options;
+  options.supervision = sfvo::model::Supervision::kSelf;
+  const auto terms = sfvo::model::self_supervised_loss(scene.inputs, out, options);
+  CHECK(terms.term("photo/fwd").item<double>() == Approx(terms.term("corr/flow_fwd").item<double>()).margin(1e-5));
+  CHECK(terms.term("photo/bwd").item<double>() == Approx(terms.term("corr/flow_bwd").item<double>()).margin(1e-5));
+  // A wrong motion warps worse.
+  out.pose.t_next_cur = torch::tensor({0.3f, 0.0f, -0.5f}).view({1, 3});
+  const auto wrong = sfvo::model::self_supervised_loss(scene.inputs, out, options);
+  CHECK(wrong.term("photo/fwd").item<double>() > terms.term("photo/fwd").item<double>() + 0.01);
+  // The confidence maps at 0.5 are above the 0.15 margin: no reference penalty.
+  CHECK(terms.term("conf/fwd/ref_r").item<double>() == Approx(0.0));
+}
