@@ -32,7 +32,10 @@ long line_of_offset(const std::string& text, size_t offset) {
 const std::vector<ConfigSection>& config_sections() {
   static const std::vector<ConfigSection> sections = {
       make_section("training", &ExperimentConfig::training),
+      make_section("model", &ExperimentConfig::model),
       make_section("solver", &ExperimentConfig::solver),
+      make_section("loss", &ExperimentConfig::loss),
+      make_section("data", &ExperimentConfig::data),
   };
   return sections;
 }

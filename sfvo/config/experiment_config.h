@@ -5,6 +5,9 @@
 #include <vector>
 
 #include "sfvo/config/json_object.h"
+#include "sfvo/dataset/data_options.h"
+#include "sfvo/model/sfvo_network.h"
+#include "sfvo/model/sfvo_objective.h"
 #include "sfvo/solver/pnp_options.h"
 #include "sfvo/training/training_options.h"
 
@@ -14,7 +17,10 @@ namespace sfvo::config {
 /// Adding a module: a field here, its codec (sections.h) and one line in config_sections().
 struct ExperimentConfig {
   training::TrainingOptions training;
+  model::SfvoNetworkOptions model;
   PnpOptions solver;
+  model::ObjectiveOptions loss;
+  dataset::DataOptions data;
 };
 
 /// One top-level section: how to read it strictly, write it whole, and validate it (the validator

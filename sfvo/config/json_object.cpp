@@ -101,6 +101,19 @@ JsonObject JsonObject::object(const std::string& key) {
   return JsonObject(v != nullptr ? *v : Json::object(), source_, path_of(key));
 }
 
+std::vector<JsonObject> JsonObject::objects(const std::string& key) {
+  std::vector<JsonObject> out;
+  const Json* v = find(key);
+  if (v == nullptr) return out;
+  if (!v->is_array()) fail(key, "an array of objects", describe(*v));
+  for (size_t i = 0; i < v->size(); ++i) {
+    const std::string item = key + "[" + std::to_string(i) + "]";
+    if (!(*v)[i].is_object()) fail(item, "an object", describe((*v)[i]));
+    out.emplace_back((*v)[i], source_, path_of(item));
+  }
+  return out;
+}
+
 void JsonObject::finish() const {
   for (const auto& item : value_.items()) {
     if (std::find(allowed_.begin(), allowed_.end(), item.key()) != allowed_.end()) continue;

@@ -53,6 +53,10 @@ class JsonObject {
   /// The object under `key` (an empty one when the key is missing), for a nested section.
   JsonObject object(const std::string& key);
 
+  /// The objects of the array under `key` (none when the key is missing), each read strictly as
+  /// "<path>.<key>[i]". Throws InputError when the value is not an array of objects.
+  std::vector<JsonObject> objects(const std::string& key);
+
   /// Throws InputError for the first key that no `read`/`object` asked for, listing the allowed keys.
   void finish() const;
 

@@ -1,6 +1,9 @@
 #pragma once
 
 #include "sfvo/config/json_object.h"
+#include "sfvo/dataset/data_options.h"
+#include "sfvo/model/sfvo_network.h"
+#include "sfvo/model/sfvo_objective.h"
 #include "sfvo/solver/pnp_options.h"
 #include "sfvo/training/training_options.h"
 
@@ -15,5 +18,14 @@ Json write_section(const training::TrainingOptions& options);
 
 void read_section(JsonObject& in, PnpOptions& out);
 Json write_section(const PnpOptions& options);
+
+void read_section(JsonObject& in, model::SfvoNetworkOptions& out);
+Json write_section(const model::SfvoNetworkOptions& options);
+
+void read_section(JsonObject& in, model::ObjectiveOptions& out);
+Json write_section(const model::ObjectiveOptions& options);
+
+void read_section(JsonObject& in, dataset::DataOptions& out);
+Json write_section(const dataset::DataOptions& options);
 
 }  // namespace sfvo::config

@@ -7,6 +7,7 @@ sfvo_add_library(sfvo_dataset
     ground_truth.cpp
     kitti.cpp
     loader.cpp
+    data_options.cpp
     open_sequence.cpp
     rectification.cpp
     rig.cpp

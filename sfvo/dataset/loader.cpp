@@ -14,6 +14,9 @@ void LoaderOptions::validate() const {
   };
   check(batch_size >= 1, "batch_size = " + std::to_string(batch_size) + " violates >= 1");
   check(workers >= 1 && workers <= 256, "workers = " + std::to_string(workers) + " violates 1 <= workers <= 256");
+  check(world_size >= 1, "world_size = " + std::to_string(world_size) + " violates >= 1");
+  check(rank >= 0 && rank < world_size, "rank = " + std::to_string(rank) + " violates 0 <= rank < world_size");
+  check(drop_last || world_size == 1, "drop_last = false violates world_size == 1 (ranks need equal batches)");
   check(prefetch_batches >= 1, "prefetch_batches = " + std::to_string(prefetch_batches) + " violates >= 1");
   if (!problems.empty()) throw std::invalid_argument("LoaderOptions: " + problems);
 }
@@ -40,7 +43,7 @@ void PrefetchLoader::stop_workers() {
 
 size_t PrefetchLoader::batches_per_epoch() const { return n_batches_; }
 
-void PrefetchLoader::start_epoch(int64_t epoch) {
+void PrefetchLoader::start_epoch(int64_t epoch, int64_t first_batch) {
   stop_workers();
   order_.resize(dataset_->size());
   std::iota(order_.begin(), order_.end(), size_t{0});
@@ -49,11 +52,15 @@ void PrefetchLoader::start_epoch(int64_t epoch) {
     std::mt19937_64 rng(epoch_seed_);
     std::shuffle(order_.begin(), order_.end(), rng);
   }
-  const size_t b = static_cast<size_t>(options_.batch_size);
-  n_batches_ = options_.drop_last ? order_.size() / b : (order_.size() + b - 1) / b;
+  const size_t global = static_cast<size_t>(options_.batch_size) * static_cast<size_t>(options_.world_size);
+  n_batches_ = options_.drop_last ? order_.size() / global : (order_.size() + global - 1) / global;
+  if (first_batch < 0 || static_cast<size_t>(first_batch) > n_batches_) {
+    throw std::invalid_argument("PrefetchLoader: first_batch = " + std::to_string(first_batch) +
+                                " violates 0 <= first_batch <= " + std::to_string(n_batches_));
+  }
   stop_ = false;
-  next_to_make_ = 0;
-  next_to_hand_out_ = 0;
+  next_to_make_ = static_cast<size_t>(first_batch);
+  next_to_hand_out_ = static_cast<size_t>(first_batch);
   ready_.clear();
   failed_.clear();
   samples_out_ = 0;
@@ -75,7 +82,7 @@ void PrefetchLoader::work() {
     }
     try {
       const size_t b = static_cast<size_t>(options_.batch_size);
-      const size_t first = batch_index * b;
+      const size_t first = (batch_index * static_cast<size_t>(options_.world_size) + static_cast<size_t>(options_.rank)) * b;
       const size_t last = std::min(first + b, order_.size());
       std::vector<StereoPairSample> samples;
       for (size_t k = first; k < last; ++k) samples.push_back(dataset_->get(order_[k], epoch_seed_));

@@ -16,7 +16,14 @@
 namespace sfvo::dataset {
 
 struct LoaderOptions {
+  /// Samples per batch of this rank.
   int batch_size = 4;
+  /// Data-parallel sharding: global batch k of an epoch is the world_size * batch_size samples
+  /// order[k·world·b, (k+1)·world·b), and rank r takes the r-th batch_size of them, so the ranks'
+  /// batches together are the batch one process with world·b samples would see. Needs drop_last
+  /// when world_size > 1.
+  int rank = 0;
+  int world_size = 1;
   /// Worker threads that read, decode and assemble batches.
   int workers = 2;
   /// Batches prepared ahead of the consumer (the bound of the queue).
@@ -39,8 +46,10 @@ class PrefetchLoader {
   PrefetchLoader(const PrefetchLoader&) = delete;
   PrefetchLoader& operator=(const PrefetchLoader&) = delete;
 
-  /// Starts epoch `epoch` (stopping the current one): reshuffles with (seed, epoch).
-  void start_epoch(int64_t epoch);
+  /// Starts epoch `epoch` (stopping the current one): reshuffles with (seed, epoch). With
+  /// first_batch > 0 (resuming mid-epoch) the epoch continues at that batch: the batches handed out
+  /// are those an uninterrupted epoch hands out from there.
+  void start_epoch(int64_t epoch, int64_t first_batch = 0);
   /// The next batch of the epoch, or nullopt at its end. Rethrows a worker's exception (e.g. an
   /// InputError naming a broken image) for the batch it happened in.
   std::optional<StereoPairBatch> next();

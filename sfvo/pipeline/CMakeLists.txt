@@ -6,6 +6,7 @@ sfvo_add_library(sfvo_pipeline
     classic_correspondences.cpp
     odometry.cpp
     model_file.cpp
+    network_correspondences.cpp
     run_sequence.cpp
-  DEPS sfvo::dataset sfvo::eval sfvo::solver sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen)
+  DEPS sfvo::model sfvo::dataset sfvo::eval sfvo::solver sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen)
 add_library(sfvo::pipeline ALIAS sfvo_pipeline)

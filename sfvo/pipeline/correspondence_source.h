@@ -17,8 +17,9 @@ namespace sfvo::pipeline {
 using StageTimings = std::vector<std::pair<std::string, double>>;
 
 /// The weighted correspondences between frames t and t+1 of a sequence, compacted to the valid
-/// pixels (batch 1). rotation_weights hold the source's confidence in [0, 1]; translation_weights
-/// are left undefined: the odometry runner turns the confidence into the solver's weights.
+/// pixels (batch 1). rotation_weights hold the source's confidence in [0, 1]. A learned model also
+/// gives translation_weights, which the odometry uses as they are; without them (classic, gt) the
+/// odometry runner splits the confidence into the solver's two weights by depth.
 struct FramePair {
   Correspondences forward;   ///< X_t seen along b_{t+1}; points [1, N_f, 3], confidence [1, N_f]
   Correspondences backward;  ///< X_{t+1} seen along b_t; points [1, N_b, 3], confidence [1, N_b]
@@ -46,9 +47,11 @@ class CorrespondenceSource {
 };
 
 /// Keeps the valid entries of a dense direction (batch 1), at most max_points of them (0: all)
-/// taken at evenly spaced indices, with their confidence as rotation_weights.
-/// Shapes: points, bearings [1, HW, 3]; valid, confidence [1, HW] -> [1, N, 3], [1, N].
+/// taken at evenly spaced indices, with their confidence as rotation_weights and, when given, the
+/// translation confidence as translation_weights (a learned model's second map).
+/// Shapes: points, bearings [1, HW, 3]; valid, confidence, translation_confidence [1, HW] -> [1, N, 3], [1, N].
 Correspondences compact_direction(const torch::Tensor& points, const torch::Tensor& bearings, const torch::Tensor& valid,
-                                  const torch::Tensor& confidence, int64_t max_points);
+                                  const torch::Tensor& confidence, int64_t max_points,
+                                  const torch::Tensor& translation_confidence = {});
 
 }  // namespace sfvo::pipeline

@@ -92,7 +92,9 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
   torch::Tensor R = R_init, t = t_init;
   if (result.correspondences >= options_.solver.min_correspondences) {
     PnpProblem problem = confidence_problem;
-    if (options_.solver.mode == PnpMode::kDecoupled) {
+    const bool learned_split = problem.forward.defined() ? problem.forward.translation_weights.defined()
+                                                         : problem.backward.translation_weights.defined();
+    if (options_.solver.mode == PnpMode::kDecoupled && !learned_split) {
       std::vector<torch::Tensor> depths;
       if (problem.forward.defined()) depths.push_back(problem.forward.points.select(2, 2).flatten());
       if (problem.backward.defined()) depths.push_back(problem.backward.points.select(2, 2).flatten());

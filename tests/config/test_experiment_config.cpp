@@ -32,7 +32,7 @@ TEST_CASE("an empty config resolves to every default", "[config][experiment]") {
 
 TEST_CASE("an unknown top-level section is named with the registered sections", "[config][experiment]") {
   CHECK_THROWS_WITH(parse_experiment_config(Json::parse(R"({"trainig": {}})"), "c.json"),
-                    Equals("c.json: trainig: unknown key; allowed keys: training, solver"));
+                    Equals("c.json: trainig: unknown key; allowed keys: training, model, solver, loss, data"));
 }
 
 TEST_CASE("an unknown nested key is named by its full path", "[config][experiment]") {

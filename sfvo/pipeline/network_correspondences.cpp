@@ -1,0 +1,127 @@
+#include "sfvo/pipeline/network_correspondences.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <stdexcept>
+
+#include "sfvo/core/error.h"
+#include "sfvo/core/timer.h"
+#include "sfvo/dataset/image_io.h"
+#include "sfvo/geometry/dense_correspondences.h"
+#include "sfvo/pipeline/cv_tensor.h"
+
+namespace sfvo::pipeline {
+
+void NetworkCorrespondencesOptions::validate() const {
+  std::string problems;
+  auto rule = [&](bool ok, const std::string& what) {
+    if (!ok) problems += (problems.empty() ? "" : "; ") + what;
+  };
+  rule(size_divisor > 0, "model correspondences: size_divisor = " + std::to_string(size_divisor) + " violates > 0");
+  rule(width >= 0 && (width == 0 || width % std::max(size_divisor, 1) == 0),
+       "model correspondences: width = " + std::to_string(width) + " violates 0 or a multiple of " +
+           std::to_string(size_divisor));
+  rule(height >= 0 && (height == 0 || height % std::max(size_divisor, 1) == 0),
+       "model correspondences: height = " + std::to_string(height) + " violates 0 or a multiple of " +
+           std::to_string(size_divisor));
+  rule(min_disparity > 0, "model correspondences: min_disparity violates > 0");
+  if (!problems.empty()) throw std::invalid_argument(problems);
+}
+
+std::pair<int, int> network_input_size(int width, int height, const NetworkCorrespondencesOptions& options) {
+  int w = options.width, h = options.height;
+  if (w == 0 && h != 0) w = static_cast<int>(std::lround(static_cast<double>(width) * h / height));
+  if (h == 0 && w != 0) h = static_cast<int>(std::lround(static_cast<double>(height) * w / width));
+  if (w == 0) w = width;
+  if (h == 0) h = height;
+  w -= w % options.size_divisor;
+  h -= h % options.size_divisor;
+  if (w <= 0 || h <= 0) {
+    throw InputError("model correspondences: a " + std::to_string(width) + "x" + std::to_string(height) +
+                     " image leaves no " + std::to_string(options.size_divisor) + "-pixel multiple to run the network on");
+  }
+  return {w, h};
+}
+
+NetworkFunction in_process_network(model::SfvoNetwork network) {
+  return [network](const model::SfvoInputs& inputs) mutable {
+    auto no_solve = inputs;
+    const auto out = network->forward(no_solve);
+    NetworkFields f;
+    f.disparity_t = out.disparity_t;
+    f.disparity_t1 = out.disparity_t1;
+    f.flow_forward = out.flow_forward;
+    f.flow_backward = out.flow_backward;
+    f.intrinsics = out.intrinsics;
+    f.confidence = out.confidence;
+    return f;
+  };
+}
+
+NetworkCorrespondences::NetworkCorrespondences(NetworkFunction network, const NetworkCorrespondencesOptions& options)
+    : network_(std::move(network)), options_(options) {
+  options_.validate();
+  if (!network_) throw std::invalid_argument("model correspondences: expected a network, got none");
+}
+
+FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) {
+  Stopwatch watch;
+  const dataset::StereoFrame a = sequence.frame(i), b = sequence.frame(i + 1);
+  const int W = a.left.cols, H = a.left.rows;
+  const auto [w, h] = network_input_size(W, H, options_);
+  const StereoCamera camera = sequence.camera().scaled(static_cast<double>(w) / W, static_cast<double>(h) / H);
+  auto prepare = [&, w = w, h = h](const cv::Mat& image) {
+    cv::Mat resized;
+    if (image.cols == w && image.rows == h) {
+      resized = image;
+    } else {
+      cv::resize(image, resized, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    }
+    return dataset::image_to_tensor(resized).unsqueeze(0).to(options_.device);  // [1, 3, h, w]
+  };
+  model::SfvoInputs inputs;
+  inputs.left_t = prepare(a.left);
+  inputs.right_t = prepare(a.right);
+  inputs.left_t1 = prepare(b.left);
+  inputs.right_t1 = prepare(b.right);
+  inputs.intrinsics = camera.intrinsics().unsqueeze(0).to(options_.device);  // [1, 4]
+  inputs.baseline_m = torch::tensor({camera.baseline_m}, torch::kFloat32).to(options_.device);
+  timings.emplace_back("load", watch.elapsed_s());
+
+  watch.restart();
+  NetworkFields fields;
+  {
+    torch::NoGradGuard no_grad;
+    fields = network_(inputs);
+  }
+  timings.emplace_back("network", watch.elapsed_s());
+
+  watch.restart();
+  const auto cpu = [](const torch::Tensor& t) { return t.defined() ? t.to(torch::kCPU, torch::kFloat64) : t; };
+  const auto dense = dense_correspondences(cpu(fields.disparity_t), cpu(fields.disparity_t1), cpu(fields.flow_forward),
+                                           cpu(fields.flow_backward), cpu(fields.intrinsics),
+                                           torch::tensor({camera.baseline_m}, torch::kFloat64), options_.min_disparity);
+  const auto& maps = fields.confidence;
+  auto direction = [&](const DenseDirection& d, const torch::Tensor& rotation, const torch::Tensor& translation) {
+    const auto t = translation.defined() ? cpu(translation).flatten(1) : torch::Tensor();  // [1, h*w]
+    return compact_direction(d.points, d.bearings, d.valid, cpu(rotation).flatten(1), 0, t);
+  };
+  FramePair out;
+  out.forward = direction(dense.forward, maps.rotation_forward, maps.translation_forward);
+  out.backward = direction(dense.backward, maps.rotation_backward, maps.translation_backward);
+  const int64_t gh = fields.disparity_t.size(2), gw = fields.disparity_t.size(3);
+  out.camera = camera.scaled(static_cast<double>(gw) / w, static_cast<double>(gh) / h);
+  // The share of the image the model trusts: the mean of the rotation maps over valid pixels of both frames.
+  const auto mass = [&](const torch::Tensor& map, const DenseDirection& d) {
+    return (cpu(map).flatten(1) * d.valid.to(torch::kFloat64)).mean().item<double>();
+  };
+  out.weight_mass = 0.5 * (mass(maps.rotation_forward, dense.forward) + mass(maps.rotation_backward, dense.backward));
+  const auto confidence = (cpu(maps.rotation_forward).view({gh, gw}) * dense.forward.valid[0].view({gh, gw}).to(torch::kFloat64))
+                              .to(torch::kFloat32);
+  cv::resize(tensor_to_mat(confidence), out.confidence, a.left.size(), 0, 0, cv::INTER_NEAREST);
+  out.image = a.left;
+  timings.emplace_back("correspondences", watch.elapsed_s());
+  return out;
+}
+
+}  // namespace sfvo::pipeline

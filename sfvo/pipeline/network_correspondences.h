@@ -1,0 +1,60 @@
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <optional>
+
+#include "sfvo/model/sfvo_network.h"
+#include "sfvo/pipeline/correspondence_source.h"
+
+namespace sfvo::pipeline {
+
+/// What a learned model gives for one frame pair, at its 1/8 grid (batch 1): the fields the
+/// correspondences are made of and the confidence maps. Shapes: disparities [1, 1, h, w],
+/// flows [1, 2, h, w] in 1/8 pixels; intrinsics [1, 4] at 1/8; maps [1, 1, h, w] (translation maps
+/// undefined for a coupled model).
+struct NetworkFields {
+  torch::Tensor disparity_t, disparity_t1, flow_forward, flow_backward, intrinsics;
+  model::ConfidenceMaps confidence;
+};
+
+/// Runs a model on network-ready inputs (SfvoInputs at the network's size, on its device): the
+/// in-process SfvoNetwork (validation while training) or an exported TorchScript model (sfvo_infer).
+using NetworkFunction = std::function<NetworkFields(const model::SfvoInputs&)>;
+
+/// The fields of an in-process network (its own solve is skipped: the odometry warm-starts its own).
+NetworkFunction in_process_network(model::SfvoNetwork network);
+
+struct NetworkCorrespondencesOptions {
+  /// The network's input size; 0 rounds the sequence's size down to a multiple of `size_divisor`
+  /// (after resizing the other side, when only one is given, to keep the aspect ratio).
+  int width = 0;
+  int height = 0;
+  int size_divisor = 32;
+  /// Pixels with less 1/8 disparity carry no depth.
+  double min_disparity = 0.1;
+  torch::Device device = torch::kCPU;
+  void validate() const;
+};
+
+/// Correspondences and confidence from a learned model: frames are resized to the network's size,
+/// run through it, and turned into dense 3D-2D correspondences at 1/8 with the model's four maps as
+/// the solver's rotation and translation weights (translation_weights defined: the odometry uses them
+/// as they are, without its depth split).
+class NetworkCorrespondences final : public CorrespondenceSource {
+ public:
+  NetworkCorrespondences(NetworkFunction network, const NetworkCorrespondencesOptions& options);
+  std::string name() const override { return "model"; }
+  FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override;
+
+ private:
+  NetworkFunction network_;
+  NetworkCorrespondencesOptions options_;
+};
+
+/// The network input size for an image of width x height: options' size, or the image's rounded
+/// down to a multiple of size_divisor. Throws InputError when that leaves no pixels.
+std::pair<int, int> network_input_size(int width, int height, const NetworkCorrespondencesOptions& options);
+
+}  // namespace sfvo::pipeline
