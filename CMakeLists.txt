@@ -30,6 +30,8 @@ if(NOT SFVO_WITHOUT_OPENCV)
   add_subdirectory(sfvo/training)
   add_subdirectory(sfvo/config)
   add_subdirectory(sfvo/pipeline)
+  add_subdirectory(sfvo/experiment)
+  add_subdirectory(train)
   add_subdirectory(infer)
 endif()
 

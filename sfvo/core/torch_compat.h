@@ -26,6 +26,7 @@ inline void cuda_synchronize(const torch::Device& device) {
   torch::cuda::synchronize(device.has_index() ? device.index() : -1);
 }
 
+
 }  // namespace sfvo::compat
 
 #include <ATen/autocast_mode.h>
@@ -66,6 +67,33 @@ class CudaAutocastGuard {
  private:
   bool previous_enabled_ = false;
   at::ScalarType previous_dtype_ = at::kHalf;
+};
+
+/// Turns CUDA autocast off for the guard's lifetime (geometry and the solver's SVD stay float32
+/// inside a mixed-precision forward pass); restores the previous state on destruction.
+class CudaAutocastPause {
+ public:
+  CudaAutocastPause() {
+#if SFVO_TORCH_AT_LEAST(2, 4)
+    previous_enabled_ = at::autocast::is_autocast_enabled(at::kCUDA);
+    at::autocast::set_autocast_enabled(at::kCUDA, false);
+#else
+    previous_enabled_ = at::autocast::is_enabled();
+    at::autocast::set_enabled(false);
+#endif
+  }
+  ~CudaAutocastPause() {
+#if SFVO_TORCH_AT_LEAST(2, 4)
+    at::autocast::set_autocast_enabled(at::kCUDA, previous_enabled_);
+#else
+    at::autocast::set_enabled(previous_enabled_);
+#endif
+  }
+  CudaAutocastPause(const CudaAutocastPause&) = delete;
+  CudaAutocastPause& operator=(const CudaAutocastPause&) = delete;
+
+ private:
+  bool previous_enabled_ = false;
 };
 
 }  // namespace sfvo::compat

@@ -3,6 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sfvo/core/torch_compat.h"
 #include "sfvo/geometry/projection.h"
 
 namespace sfvo::model {
@@ -120,21 +121,25 @@ SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
   flow_request.task = unimatch::Task::kFlow;
   const auto flow_out = flow->forward(in.left_t, in.left_t1, flow_request);
 
+  // Geometry, head and solver in float32 even under mixed precision: depth from small disparities,
+  // bearings and the Wahba SVD lose too much in 16 bits (and CUDA has no half-precision SVD).
+  compat::CudaAutocastPause full_precision;
+  const auto fp32 = [&](const torch::Tensor& t) { return t.to(options.dtype()); };
   SfvoOutput out;
-  out.disparity_t = stereo_out.propagated.narrow(0, 0, b);   // [B, 1, h, w]
-  out.disparity_t1 = stereo_out.propagated.narrow(0, b, b);  // [B, 1, h, w]
-  out.flow_forward = flow_out.propagated.narrow(0, 0, b);    // [B, 2, h, w]
-  out.flow_backward = flow_out.propagated.narrow(0, b, b);   // [B, 2, h, w]
+  out.disparity_t = fp32(stereo_out.propagated.narrow(0, 0, b));   // [B, 1, h, w]
+  out.disparity_t1 = fp32(stereo_out.propagated.narrow(0, b, b));  // [B, 1, h, w]
+  out.flow_forward = fp32(flow_out.propagated.narrow(0, 0, b));    // [B, 2, h, w]
+  out.flow_backward = fp32(flow_out.propagated.narrow(0, b, b));   // [B, 2, h, w]
   out.intrinsics = eighth_intrinsics(intrinsics, options_.flow.upsample_factor);
   out.correspondences = dense_correspondences(out.disparity_t, out.disparity_t1, out.flow_forward, out.flow_backward,
                                               out.intrinsics, baseline, options_.min_disparity);
   const int64_t h = out.disparity_t.size(2), w = out.disparity_t.size(3);
 
   FrameEvidence frame_t, frame_t1;
-  frame_t.stereo_features = stereo_out.feature0.narrow(0, 0, b);
-  frame_t1.stereo_features = stereo_out.feature0.narrow(0, b, b);
-  frame_t.flow_features = flow_out.feature0;
-  frame_t1.flow_features = flow_out.feature1;
+  frame_t.stereo_features = fp32(stereo_out.feature0.narrow(0, 0, b));
+  frame_t1.stereo_features = fp32(stereo_out.feature0.narrow(0, b, b));
+  frame_t.flow_features = fp32(flow_out.feature0);
+  frame_t1.flow_features = fp32(flow_out.feature1);
   frame_t.flow = out.flow_forward;
   frame_t1.flow = out.flow_backward;
   frame_t.disparity = out.disparity_t;
@@ -152,6 +157,7 @@ SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
     if (w_translation.defined()) c.translation_weights = w_translation.flatten(1);
     return c;
   };
+  if (!in.solve) return out;
   PnpProblem problem;
   problem.forward = direction(out.correspondences.forward, out.confidence.rotation_forward,
                               out.confidence.translation_forward);

@@ -46,6 +46,9 @@ struct SfvoInputs {
   torch::Tensor intrinsics;
   torch::Tensor baseline_m;
   torch::Tensor R_init, t_init;
+  /// Run the solver (training); false leaves SfvoOutput::pose empty for callers that solve
+  /// themselves (the odometry, warm-started frame to frame).
+  bool solve = true;
 };
 
 /// Everything one forward pass computes, at the 1/8 resolution (h, w) = (H/8, W/8).
@@ -56,7 +59,7 @@ struct SfvoOutput {
   torch::Tensor intrinsics;                 ///< [B, 4] at 1/8
   DenseCorrespondences correspondences;     ///< [B, h*w, ...] both directions (dense_correspondences.h)
   ConfidenceMaps confidence;                ///< [B, 1, h, w] each
-  PnpSolution pose;                         ///< T_t1_t: X_{t+1} = R X_t + t
+  PnpSolution pose;                         ///< T_t1_t: X_{t+1} = R X_t + t (empty unless inputs.solve)
 };
 
 /// The SFVO network (paper Fig. 2): UniMatch stereo on frames t and t+1 and bidirectional flow

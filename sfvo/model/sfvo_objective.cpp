@@ -65,6 +65,14 @@ void check_pose(const torch::Tensor& T, int64_t b) {
               "supervised_loss: expected T_next_cur [", b, ", 4, 4], got ", T.defined() ? T.sizes() : c10::IntArrayRef{});
 }
 
+// Logged beside the loss: how often the solver gave up, and how many pixels carry a correspondence.
+void record_diagnostics(const SfvoOutput& out, loss::LossTerms& terms) {
+  const auto share = [](const torch::Tensor& mask) { return mask.to(torch::kFloat32).mean().detach(); };
+  terms.record("solver_invalid", 1.0 - share(out.pose.valid));
+  terms.record("valid_fwd", share(out.correspondences.forward.valid));
+  terms.record("valid_bwd", share(out.correspondences.backward.valid));
+}
+
 loss::CorrespondenceInputs correspondence_inputs(const SfvoInputs& in, const SfvoOutput& out) {
   loss::CorrespondenceInputs c;
   c.left_t = in.left_t / 255.0;
@@ -123,7 +131,7 @@ loss::LossTerms supervised_loss(const SfvoInputs& in, const SfvoOutput& out, con
       confidence_direction(corr.backward, corr.forward, out.flow_backward, maps.rotation_backward,
                            maps.translation_backward, rotation_of(T_inv), translation_of(T_inv));
   loss::LossTerms terms = loss::sfvo_loss(inputs, options);
-  terms.record("solver_invalid", 1.0 - out.pose.valid.to(torch::kFloat32).mean());
+  record_diagnostics(out, terms);
   return terms;
 }
 
@@ -172,7 +180,7 @@ loss::LossTerms self_supervised_loss(const SfvoInputs& in, const SfvoOutput& out
     terms.add("conf/fwd/ref_t", reference(maps.translation_forward, out.correspondences.forward));
     terms.add("conf/bwd/ref_t", reference(maps.translation_backward, out.correspondences.backward));
   }
-  terms.record("solver_invalid", 1.0 - out.pose.valid.to(torch::kFloat32).mean());
+  record_diagnostics(out, terms);
   return terms;
 }
 

@@ -41,8 +41,9 @@ loss::ConfidenceDirection confidence_direction(const DenseDirection& direction, 
                                                const torch::Tensor& t_gt);
 
 /// The supervised loss (paper §III-E) of a forward pass against the ground-truth motion
-/// T_next_cur [B, 4, 4] (any float dtype), plus the diagnostic terms "solver_invalid" (the share of
-/// problems the solver flagged) that are logged but not added to the total.
+/// T_next_cur [B, 4, 4] (any float dtype), plus the diagnostics "solver_invalid" (the share of
+/// problems the solver flagged) and "valid_fwd"/"valid_bwd" (the share of pixels with a
+/// correspondence), logged but not added to the total.
 /// Throws c10::Error on shape mismatches.
 loss::LossTerms supervised_loss(const SfvoInputs& inputs, const SfvoOutput& output, const torch::Tensor& T_next_cur,
                                 const loss::SfvoLossOptions& options = {});

@@ -8,5 +8,5 @@ sfvo_add_library(sfvo_pipeline
     model_file.cpp
     network_correspondences.cpp
     run_sequence.cpp
-  DEPS sfvo::model sfvo::dataset sfvo::eval sfvo::solver sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen)
+  DEPS sfvo::dataset sfvo::eval sfvo::solver sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen)
 add_library(sfvo::pipeline ALIAS sfvo_pipeline)

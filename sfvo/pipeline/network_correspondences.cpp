@@ -43,21 +43,6 @@ std::pair<int, int> network_input_size(int width, int height, const NetworkCorre
   return {w, h};
 }
 
-NetworkFunction in_process_network(model::SfvoNetwork network) {
-  return [network](const model::SfvoInputs& inputs) mutable {
-    auto no_solve = inputs;
-    const auto out = network->forward(no_solve);
-    NetworkFields f;
-    f.disparity_t = out.disparity_t;
-    f.disparity_t1 = out.disparity_t1;
-    f.flow_forward = out.flow_forward;
-    f.flow_backward = out.flow_backward;
-    f.intrinsics = out.intrinsics;
-    f.confidence = out.confidence;
-    return f;
-  };
-}
-
 NetworkCorrespondences::NetworkCorrespondences(NetworkFunction network, const NetworkCorrespondencesOptions& options)
     : network_(std::move(network)), options_(options) {
   options_.validate();
@@ -79,7 +64,7 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
     }
     return dataset::image_to_tensor(resized).unsqueeze(0).to(options_.device);  // [1, 3, h, w]
   };
-  model::SfvoInputs inputs;
+  NetworkInputs inputs;
   inputs.left_t = prepare(a.left);
   inputs.right_t = prepare(a.right);
   inputs.left_t1 = prepare(b.left);
@@ -101,22 +86,21 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
   const auto dense = dense_correspondences(cpu(fields.disparity_t), cpu(fields.disparity_t1), cpu(fields.flow_forward),
                                            cpu(fields.flow_backward), cpu(fields.intrinsics),
                                            torch::tensor({camera.baseline_m}, torch::kFloat64), options_.min_disparity);
-  const auto& maps = fields.confidence;
   auto direction = [&](const DenseDirection& d, const torch::Tensor& rotation, const torch::Tensor& translation) {
     const auto t = translation.defined() ? cpu(translation).flatten(1) : torch::Tensor();  // [1, h*w]
     return compact_direction(d.points, d.bearings, d.valid, cpu(rotation).flatten(1), 0, t);
   };
   FramePair out;
-  out.forward = direction(dense.forward, maps.rotation_forward, maps.translation_forward);
-  out.backward = direction(dense.backward, maps.rotation_backward, maps.translation_backward);
+  out.forward = direction(dense.forward, fields.rotation_forward, fields.translation_forward);
+  out.backward = direction(dense.backward, fields.rotation_backward, fields.translation_backward);
   const int64_t gh = fields.disparity_t.size(2), gw = fields.disparity_t.size(3);
   out.camera = camera.scaled(static_cast<double>(gw) / w, static_cast<double>(gh) / h);
   // The share of the image the model trusts: the mean of the rotation maps over valid pixels of both frames.
   const auto mass = [&](const torch::Tensor& map, const DenseDirection& d) {
     return (cpu(map).flatten(1) * d.valid.to(torch::kFloat64)).mean().item<double>();
   };
-  out.weight_mass = 0.5 * (mass(maps.rotation_forward, dense.forward) + mass(maps.rotation_backward, dense.backward));
-  const auto confidence = (cpu(maps.rotation_forward).view({gh, gw}) * dense.forward.valid[0].view({gh, gw}).to(torch::kFloat64))
+  out.weight_mass = 0.5 * (mass(fields.rotation_forward, dense.forward) + mass(fields.rotation_backward, dense.backward));
+  const auto confidence = (cpu(fields.rotation_forward).view({gh, gw}) * dense.forward.valid[0].view({gh, gw}).to(torch::kFloat64))
                               .to(torch::kFloat32);
   cv::resize(tensor_to_mat(confidence), out.confidence, a.left.size(), 0, 0, cv::INTER_NEAREST);
   out.image = a.left;

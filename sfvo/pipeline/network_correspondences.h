@@ -5,7 +5,6 @@
 #include <functional>
 #include <optional>
 
-#include "sfvo/model/sfvo_network.h"
 #include "sfvo/pipeline/correspondence_source.h"
 
 namespace sfvo::pipeline {
@@ -16,15 +15,18 @@ namespace sfvo::pipeline {
 /// undefined for a coupled model).
 struct NetworkFields {
   torch::Tensor disparity_t, disparity_t1, flow_forward, flow_backward, intrinsics;
-  model::ConfidenceMaps confidence;
+  torch::Tensor rotation_forward, translation_forward, rotation_backward, translation_backward;
 };
 
-/// Runs a model on network-ready inputs (SfvoInputs at the network's size, on its device): the
-/// in-process SfvoNetwork (validation while training) or an exported TorchScript model (sfvo_infer).
-using NetworkFunction = std::function<NetworkFields(const model::SfvoInputs&)>;
+/// Network-ready inputs of one frame pair (batch 1, on the model's device): images [1, 3, H, W]
+/// float RGB in [0, 255] at the network's size, intrinsics [1, 4] at that size, baseline_m [1].
+struct NetworkInputs {
+  torch::Tensor left_t, right_t, left_t1, right_t1, intrinsics, baseline_m;
+};
 
-/// The fields of an in-process network (its own solve is skipped: the odometry warm-starts its own).
-NetworkFunction in_process_network(model::SfvoNetwork network);
+/// Runs a model: the in-process SfvoNetwork while training validates (sfvo/experiment), or an
+/// exported TorchScript model in sfvo_infer, which links no network code.
+using NetworkFunction = std::function<NetworkFields(const NetworkInputs&)>;
 
 struct NetworkCorrespondencesOptions {
   /// The network's input size; 0 rounds the sequence's size down to a multiple of `size_divisor`

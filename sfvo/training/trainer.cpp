@@ -24,8 +24,9 @@ namespace {
 constexpr double kInitialLossScale = 65536.0;
 constexpr int64_t kLossScaleGrowthInterval = 2000;
 
-torch::Device resolve_device(const std::string& name, const Distributed* distributed) {
-  const int local = distributed != nullptr ? distributed->local_rank() : 0;
+}  // namespace
+
+torch::Device resolve_training_device(const std::string& name, int local) {
   if (name == "cpu") return torch::kCPU;
   if (name == "auto" && !compat::cuda_available()) return torch::kCPU;
   if (name == "auto" || name == "cuda") {
@@ -40,6 +41,8 @@ torch::Device resolve_device(const std::string& name, const Distributed* distrib
   }
   return device;
 }
+
+namespace {
 
 std::string format_number(double value) {
   std::ostringstream out;
@@ -75,7 +78,7 @@ Trainer::Trainer(TrainingOptions options, std::string resolved_config, std::shar
       distributed_(std::move(distributed)),
       device_(torch::kCPU) {
   options_.validate();
-  device_ = resolve_device(options_.device, distributed_.get());
+  device_ = resolve_training_device(options_.device, distributed_ ? distributed_->local_rank() : 0);
   if (distributed_) local_batch_size(options_.batch_size, distributed_->world_size());
   if (options_.mixed_precision != MixedPrecision::kOff && !device_.is_cuda()) {
     throw std::invalid_argument("training.mixed_precision = \"" + to_string(options_.mixed_precision) +

@@ -60,6 +60,11 @@ class Trainer {
   std::vector<StepRecord> history_;
 };
 
+/// The device of training.device = `name` ("auto", "cpu", "cuda", "cuda:N") for the rank with
+/// this local rank (CUDA ranks take cuda:<local rank mod devices>). Throws std::invalid_argument
+/// when it names a CUDA device that is not visible.
+torch::Device resolve_training_device(const std::string& name, int local_rank = 0);
+
 /// The parameters whose names start with any of `prefixes` (all of them: frozen ones are excluded
 /// from the optimizer and get requires_grad false). Throws std::invalid_argument naming a prefix that
 /// matches no parameter (a typo would otherwise silently train everything).

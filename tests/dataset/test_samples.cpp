@@ -171,6 +171,42 @@ TEST_CASE("the loader hands out every sample once in a seed-determined order", "
   CHECK(run(2, 5, 1).first != one);
 }
 
+TEST_CASE("sharded loaders together hand out the batches of one loader with the combined batch", "[dataset][loader]") {
+  auto data = std::make_shared<StereoPairDataset>(std::vector<std::shared_ptr<const StereoSequence>>{tiny_colour()},
+                                                  SampleOptions{});
+  auto indices = [&](int batch_size, int rank, int world, int64_t epoch, int64_t first_batch) {
+    LoaderOptions options;
+    options.batch_size = batch_size;
+    options.workers = 2;
+    options.seed = 9;
+    options.rank = rank;
+    options.world_size = world;
+    PrefetchLoader loader(data, options);
+    loader.start_epoch(epoch, first_batch);
+    std::vector<std::vector<size_t>> batches;
+    while (auto batch = loader.next()) batches.push_back(batch->indices);
+    return batches;
+  };
+  // 5 pairs, global batch 2: two batches per epoch, the fifth pair dropped.
+  const auto combined = indices(2, 0, 1, 3, 0);
+  const auto rank0 = indices(1, 0, 2, 3, 0), rank1 = indices(1, 1, 2, 3, 0);
+  REQUIRE(combined.size() == 2);
+  REQUIRE(rank0.size() == 2);
+  REQUIRE(rank1.size() == 2);
+  for (size_t k = 0; k < combined.size(); ++k) {
+    CHECK(combined[k] == std::vector<size_t>{rank0[k][0], rank1[k][0]});
+  }
+  // Resuming at batch 1 hands out what an uninterrupted epoch hands out from there.
+  const auto resumed = indices(2, 0, 1, 3, 1);
+  REQUIRE(resumed.size() == 1);
+  CHECK(resumed[0] == combined[1]);
+  LoaderOptions bad;
+  bad.world_size = 2;
+  bad.rank = 2;
+  bad.drop_last = false;
+  CHECK_THROWS_WITH(PrefetchLoader(data, bad), Catch::Contains("rank = 2") && Catch::Contains("drop_last"));
+}
+
 TEST_CASE("the loader stops cleanly mid-epoch and reports a broken image for its batch", "[dataset][loader]") {
   const std::string root = sfvo::test::make_temp_dir("loader_broken");
   std::filesystem::copy(sfvo::test::tiny_kitti().root, root, std::filesystem::copy_options::recursive);

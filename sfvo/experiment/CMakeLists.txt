@@ -1,0 +1,8 @@
+# The SFVO training experiment: the network, its data and its validation wired into the trainer.
+sfvo_add_library(sfvo_experiment
+  SOURCES
+    sfvo_task.cpp
+    odometry_validator.cpp
+    train_experiment.cpp
+  DEPS sfvo::config sfvo::training sfvo::pipeline sfvo::model sfvo::dataset sfvo::eval sfvo::core)
+add_library(sfvo::experiment ALIAS sfvo_experiment)

@@ -1,0 +1,86 @@
+#include "sfvo/experiment/odometry_validator.h"
+
+#include <algorithm>
+
+#include "sfvo/eval/evaluation.h"
+#include "sfvo/training/distributed.h"
+
+namespace sfvo::experiment {
+
+pipeline::NetworkFunction in_process_network(model::SfvoNetwork network) {
+  return [network](const pipeline::NetworkInputs& in) mutable {
+    model::SfvoInputs inputs;
+    inputs.left_t = in.left_t;
+    inputs.right_t = in.right_t;
+    inputs.left_t1 = in.left_t1;
+    inputs.right_t1 = in.right_t1;
+    inputs.intrinsics = in.intrinsics;
+    inputs.baseline_m = in.baseline_m;
+    inputs.solve = false;
+    const auto out = network->forward(inputs);
+    pipeline::NetworkFields f;
+    f.disparity_t = out.disparity_t;
+    f.disparity_t1 = out.disparity_t1;
+    f.flow_forward = out.flow_forward;
+    f.flow_backward = out.flow_backward;
+    f.intrinsics = out.intrinsics;
+    f.rotation_forward = out.confidence.rotation_forward;
+    f.translation_forward = out.confidence.translation_forward;
+    f.rotation_backward = out.confidence.rotation_backward;
+    f.translation_backward = out.confidence.translation_backward;
+    return f;
+  };
+}
+
+OdometryValidator::OdometryValidator(model::SfvoNetwork network,
+                                     std::vector<std::shared_ptr<const dataset::StereoSequence>> sequences,
+                                     OdometryValidatorOptions options, int rank, int world_size)
+    : network_(std::move(network)), options_(std::move(options)) {
+  const auto [begin, end] = training::shard_range(static_cast<int64_t>(sequences.size()), rank, world_size);
+  for (int64_t i = begin; i < end; ++i) sequences_.push_back(sequences[static_cast<size_t>(i)]);
+  options_.correspondences.validate();
+  options_.odometry.validate();
+}
+
+training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& module, int64_t epoch, int64_t step) {
+  (void)module;  // the network_ handle is this module
+  (void)epoch;
+  (void)step;
+  training::ValidationMetrics metrics;
+  double ate = 0.0, rpe_t = 0.0, rpe_r = 0.0;
+  int evaluated = 0;
+  for (const auto& sequence : sequences_) {
+    const size_t n = options_.max_frames > 0 ? std::min(options_.max_frames, sequence->size()) : sequence->size();
+    if (n < 2) continue;
+    pipeline::Odometry odometry(options_.odometry, std::make_unique<pipeline::NetworkCorrespondences>(
+                                                       in_process_network(network_), options_.correspondences));
+    const Eigen::Isometry3d start = sequence->has_ground_truth(0) ? sequence->T_w_c(0) : Eigen::Isometry3d::Identity();
+    odometry.reset(0, start);
+    eval::Trajectory estimate, truth;
+    auto add = [&](size_t i, const Eigen::Isometry3d& pose) {
+      if (!sequence->has_ground_truth(i)) return;
+      estimate.T_w_c.push_back(pose);
+      truth.T_w_c.push_back(sequence->T_w_c(i));
+    };
+    add(0, start);
+    for (size_t i = 1; i < n; ++i) add(i, odometry.step(*sequence).T_w_c);
+    if (truth.size() < 2) continue;
+    const auto result = eval::evaluate_trajectories(truth, sequence->name() + " ground truth", estimate,
+                                                    sequence->name() + " validation estimate");
+    metrics.emplace_back(sequence->name() + "/ate_m", result.ate_m.rmse);
+    metrics.emplace_back(sequence->name() + "/rpe_trans_m", result.rpe_translation_m.rmse);
+    metrics.emplace_back(sequence->name() + "/rpe_rot_deg", result.rpe_rotation_deg.rmse);
+    ate += result.ate_m.rmse;
+    rpe_t += result.rpe_translation_m.rmse;
+    rpe_r += result.rpe_rotation_deg.rmse;
+    ++evaluated;
+  }
+  if (evaluated > 0) {
+    metrics.emplace_back("ate_m", ate / evaluated);
+    metrics.emplace_back("rpe_trans_m", rpe_t / evaluated);
+    metrics.emplace_back("rpe_rot_deg", rpe_r / evaluated);
+  }
+  return metrics;
+}
+
+}  // namespace sfvo::experiment

@@ -1,0 +1,87 @@
+// End-to-end training on a tiny synthetic sequence, through the same entry point as sfvo_train.
+#include <catch2/catch.hpp>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "sfvo/config/experiment_config.h"
+#include "sfvo/experiment/train_experiment.h"
+#include "tests/dataset/synth_fixture.h"
+#include "tests/support.h"
+
+namespace {
+
+sfvo::config::ExperimentConfig tiny_experiment(const std::string& output_dir) {
+  const auto& sequence = sfvo::test::tiny_kitti();
+  sfvo::config::ExperimentConfig c;
+  c.data.train = {{"kitti-color", sequence.root, {"00"}, ""}};
+  c.data.validation = c.data.train;
+  c.data.samples.width = 128;
+  c.data.samples.height = 64;
+  c.model.stereo.num_transformer_layers = 1;
+  c.model.flow.num_transformer_layers = 1;
+  c.model.confidence.d_model = 32;
+  c.model.confidence.num_heads = 2;
+  c.model.confidence.ffn_dim = 64;
+  c.training.batch_size = 2;
+  c.training.lr = 5e-4;
+  c.training.num_workers = 1;
+  c.training.progress = sfvo::training::ProgressMode::kNever;
+  c.training.device = "cpu";
+  c.training.checkpoint_every_steps = 0;
+  c.training.output_dir = output_dir;
+  return c;
+}
+
+struct Log {
+  std::vector<nlohmann::json> steps;
+  std::vector<nlohmann::json> validations;
+};
+
+Log read_log(const std::string& path) {
+  std::ifstream in(path);
+  REQUIRE(in.good());
+  Log log;
+  for (std::string line; std::getline(in, line);) {
+    auto j = nlohmann::json::parse(line);
+    (j["type"] == "train" ? log.steps : log.validations).push_back(j);
+  }
+  return log;
+}
+
+// Mean of a term ("total" or a term name) over `count` train records from `first`.
+double mean_of(const Log& log, size_t first, size_t count, const std::string& term) {
+  double sum = 0.0;
+  for (size_t i = first; i < first + count; ++i) {
+    const auto& r = log.steps.at(i);
+    sum += term == "total" ? r["total"].get<double>() : r["terms"][term].get<double>();
+  }
+  return sum / static_cast<double>(count);
+}
+
+}  // namespace
+
+TEST_CASE("a short CPU training run lowers the loss and the pose error on its training pairs", "[experiment][slow]") {
+  auto config = tiny_experiment(sfvo::test::make_temp_dir("sfvo_train_run"));
+  config.training.epochs = 20;  // 5 pairs, 2 batches of 2 per epoch: 40 steps
+  config.training.validate_every_epochs = 20;
+  const auto result = sfvo::experiment::train_experiment(config);
+  REQUIRE(result.status == sfvo::training::TrainStatus::kCompleted);
+  CHECK(result.steps == 40);
+  const Log log = read_log(config.training.output_dir + "/train_log.jsonl");
+  REQUIRE(log.steps.size() == 40);
+  // Means over the first and the last six steps (the batches of three epochs). From random
+  // weights the pose error starts far above the zero-motion error (0.655 m per frame here) and
+  // falls to it; the stereo and flow SSIM terms fall with the matching learned.
+  const std::vector<std::pair<std::string, double>> factors = {
+      {"trans", 1.5}, {"rot", 1.5}, {"corr/stereo_t", 1.5}, {"corr/stereo_t1", 1.5}, {"corr/flow_fwd", 1.2},
+      {"corr/flow_bwd", 1.2}, {"total", 1.02}};
+  for (const auto& [term, factor] : factors) {
+    const double first = mean_of(log, 0, 6, term), last = mean_of(log, 34, 6, term);
+    CAPTURE(term, first, last);
+    CHECK(last * factor < first);
+  }
+  // The epoch-end validation ran the odometry over the sequence and logged its metrics.
+  REQUIRE(log.validations.size() == 1);
+  CHECK(log.validations[0]["metrics"]["ate_m"].get<double>() >= 0.0);
+}
