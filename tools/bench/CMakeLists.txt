@@ -1,9 +1,9 @@
-set(_bench_sources main.cpp bench_pnp.cpp bench_match.cpp)
+set(_bench_sources main.cpp bench_common.cpp bench_pnp.cpp bench_match.cpp bench_sfvo.cpp)
 if(NOT SFVO_WITHOUT_OPENCV)
   list(APPEND _bench_sources bench_loader.cpp)
 endif()
 sfvo_add_executable(sfvo_bench SOURCES ${_bench_sources}
-  DEPS sfvo::solver sfvo::geometry sfvo::unimatch sfvo::checkpoint sfvo::core cxxopts::cxxopts)
+  DEPS sfvo::model sfvo::solver sfvo::geometry sfvo::unimatch sfvo::checkpoint sfvo::core cxxopts::cxxopts)
 if(NOT SFVO_WITHOUT_OPENCV)
   target_link_libraries(sfvo_bench PRIVATE sfvo::dataset ${OpenCV_LIBS})
   target_compile_definitions(sfvo_bench PRIVATE SFVO_FULL_BUILD=1)

@@ -9,10 +9,6 @@
 #include <string>
 #include <vector>
 
-#ifdef SFVO_BENCH_CUDA_STATS
-#include <c10/cuda/CUDACachingAllocator.h>
-#endif
-
 #include "sfvo/checkpoint/load_into.h"
 #include "sfvo/checkpoint/state_dict.h"
 #include "sfvo/core/error.h"
@@ -26,34 +22,6 @@ namespace {
 
 using unimatch::Task;
 
-struct Size {
-  int64_t height, width;
-};
-
-std::vector<Size> parse_sizes(const std::string& text) {
-  std::vector<Size> sizes;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    Size size{};
-    char x = 0;
-    std::stringstream parse(item);
-    if (!(parse >> size.height >> x >> size.width) || x != 'x' || size.height <= 0 || size.width <= 0) {
-      throw InputError("expected --sizes as HxW[,HxW...], got '" + text + "'");
-    }
-    sizes.push_back(size);
-  }
-  return sizes;
-}
-
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) items.push_back(item);
-  return items;
-}
-
 unimatch::UniMatch make_model(Task task, const std::string& checkpoint, const torch::Device& device) {
   unimatch::UniMatchOptions options;
   options.task = task;
@@ -62,22 +30,6 @@ unimatch::UniMatch make_model(Task task, const std::string& checkpoint, const to
   model->eval();
   model->to(device);
   return model;
-}
-
-void reset_peak(const torch::Device& device) {
-#ifdef SFVO_BENCH_CUDA_STATS
-  if (device.is_cuda()) c10::cuda::CUDACachingAllocator::resetPeakStats(device.has_index() ? device.index() : 0);
-#endif
-}
-
-double peak_mib(const torch::Device& device) {
-#ifdef SFVO_BENCH_CUDA_STATS
-  if (device.is_cuda()) {
-    const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
-    return static_cast<double>(stats.allocated_bytes[0].peak) / (1 << 20);  // 0: StatType::AGGREGATE
-  }
-#endif
-  return -1.0;
 }
 
 struct Timing {
@@ -163,14 +115,14 @@ int run_match(int argc, char** argv) {
         const int iters = device.is_cuda() ? args["iters"].as<int>() : args["cpu-iters"].as<int>();
         const int warmup = device.is_cuda() ? args["warmup"].as<int>() : 1;
         for (const bool is_flow : {true, false}) {
-          reset_peak(device);
+          reset_peak_memory(device);
           auto& model = is_flow ? flow : stereo;
           const auto timing = is_flow ? time_model(model, a, b, true, precision, warmup, iters, device)
                                       : time_model(model, left, right, false, precision, warmup, iters, device);
           auto& ref = is_flow ? flow_ref : stereo_ref;
           std::printf("%-12s %4ldx%-5ld %-4s %-4s %9.2f ms", is_flow ? "flow-bidir" : "stereo", static_cast<long>(size.height),
                       static_cast<long>(size.width), device_name.c_str(), precision.c_str(), timing.median_ms);
-          if (device.is_cuda()) std::printf("  peak %8.1f MiB", peak_mib(device));
+          if (device.is_cuda()) std::printf("  peak %8.1f MiB", peak_memory_mib(device));
           if (precision == "fp32") {
             ref = timing;
           } else if (ref.propagated.defined()) {

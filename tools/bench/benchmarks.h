@@ -2,10 +2,32 @@
 
 // One function per `sfvo_bench <name>` subcommand; each parses its own flags and prints figures.
 
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
 namespace sfvo::bench {
 
 int run_pnp(int argc, char** argv);
 int run_match(int argc, char** argv);
 int run_loader(int argc, char** argv);
+int run_train(int argc, char** argv);
+int run_sfvo(int argc, char** argv);
+
+struct Size {
+  int64_t height, width;
+};
+
+/// "HxW[,HxW...]". Throws InputError otherwise.
+std::vector<Size> parse_sizes(const std::string& text);
+/// Comma-separated items.
+std::vector<std::string> split(const std::string& text);
+/// Peak GPU memory since the last reset, MiB (-1 on the CPU or without CUDA statistics).
+void reset_peak_memory(const torch::Device& device);
+double peak_memory_mib(const torch::Device& device);
+/// A smooth random texture [B, 3, H, W] in [0, 255] on `device` (1/8 features can localise it).
+torch::Tensor random_texture(int64_t batch, const Size& size, const torch::Device& device);
 
 }  // namespace sfvo::bench

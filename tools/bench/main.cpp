@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(int, char**)>> benchmarks = {
       {"pnp", sfvo::bench::run_pnp},
       {"match", sfvo::bench::run_match},
+      {"train", sfvo::bench::run_train},
+      {"sfvo", sfvo::bench::run_sfvo},
 #ifdef SFVO_FULL_BUILD
       {"loader", sfvo::bench::run_loader},
 #endif

@@ -20,10 +20,14 @@ ctest --test-dir build-gpu -j 8 --output-on-failure >"$out/ctest.log" 2>&1 || tr
 tail -5 "$out/ctest.log"
 grep -E "Failed|\*\*\*" "$out/ctest.log" | head -20 || true
 for t in solver model; do ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -2; done
-./build-gpu/tools/bench/sfvo_bench pnp --repeats 50 | tee "$out/bench_pnp.txt"
-./build-gpu/tools/bench/sfvo_bench match --devices cuda --tf32 | tee "$out/bench_match_tf32.txt"
-./build-gpu/tools/bench/sfvo_bench match --devices cuda --precisions fp32 | tee "$out/bench_match_fp32.txt"
+# Each stage bounded, so one slow stage cannot cost the others' results.
+stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
+stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
+stage bench_sfvo 90 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --precisions fp32,bf16
+stage bench_train 150 ./build-gpu/tools/bench/sfvo_bench train --tf32 --iters 5 --warmup 2
+stage bench_match_tf32 60 ./build-gpu/tools/bench/sfvo_bench match --devices cuda --tf32
+stage bench_match_fp32 40 ./build-gpu/tools/bench/sfvo_bench match --devices cuda --precisions fp32
 if [ -n "${UNIMATCH_SRC:-}" ]; then
-  python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --tf32 | tee "$out/bench_official_tf32.txt"
-  python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --precisions fp32 | tee "$out/bench_official_fp32.txt"
+  stage bench_official_tf32 60 python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --tf32
+  stage bench_official_fp32 40 python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --precisions fp32
 fi

@@ -1,0 +1,67 @@
+#include <sstream>
+
+#ifdef SFVO_BENCH_CUDA_STATS
+#include <c10/cuda/CUDACachingAllocator.h>
+#endif
+
+#include "sfvo/core/error.h"
+#include "tools/bench/benchmarks.h"
+
+namespace sfvo::bench {
+
+std::vector<Size> parse_sizes(const std::string& text) {
+  std::vector<Size> sizes;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    Size size{};
+    char x = 0;
+    std::stringstream parse(item);
+    if (!(parse >> size.height >> x >> size.width) || x != 'x' || size.height <= 0 || size.width <= 0) {
+      throw InputError("expected --sizes as HxW[,HxW...], got '" + text + "'");
+    }
+    sizes.push_back(size);
+  }
+  return sizes;
+}
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) items.push_back(item);
+  return items;
+}
+
+void reset_peak_memory(const torch::Device& device) {
+#ifdef SFVO_BENCH_CUDA_STATS
+  if (device.is_cuda()) c10::cuda::CUDACachingAllocator::resetPeakStats(device.has_index() ? device.index() : 0);
+#else
+  (void)device;
+#endif
+}
+
+double peak_memory_mib(const torch::Device& device) {
+#ifdef SFVO_BENCH_CUDA_STATS
+  if (device.is_cuda()) {
+    const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
+    return static_cast<double>(stats.allocated_bytes[0].peak) / (1 << 20);  // 0: StatType::AGGREGATE
+  }
+#else
+  (void)device;
+#endif
+  return -1.0;
+}
+
+torch::Tensor random_texture(int64_t batch, const Size& size, const torch::Device& device) {
+  namespace F = torch::nn::functional;
+  const auto noise = torch::rand({batch, 3, size.height / 4, size.width / 4});
+  return (F::interpolate(noise, F::InterpolateFuncOptions()
+                                    .size(std::vector<int64_t>{size.height, size.width})
+                                    .mode(torch::kBilinear)
+                                    .align_corners(false)) *
+          255)
+      .to(device);
+}
+
+}  // namespace sfvo::bench
