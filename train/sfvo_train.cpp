@@ -1,4 +1,6 @@
 // sfvo_train: trains the SFVO network end to end from a JSON experiment config (docs/training.md).
+// --set values are whole JSON texts (arrays, objects), so repeated flags must not split on commas.
+#define CXXOPTS_VECTOR_DELIMITER '\0'
 #include <cxxopts.hpp>
 
 #include <cstdio>

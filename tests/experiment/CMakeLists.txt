@@ -3,3 +3,7 @@ sfvo_add_test(test_experiment
     test_train_experiment.cpp
     ../dataset/synth_fixture.cpp
   DEPS sfvo::experiment sfvo::config sfvo::dataset nlohmann_json::nlohmann_json)
+if(TARGET sfvo_train AND TARGET sfvo_synth)
+  add_test(NAME sfvo_train_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sfvo_train_cli.sh $<TARGET_FILE:sfvo_train>
+           $<TARGET_FILE:sfvo_synth> ${PROJECT_SOURCE_DIR}/configs)
+endif()

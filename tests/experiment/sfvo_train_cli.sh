@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# sfvo_train from the shell on configs/synthetic.json (shrunk by --set): a run writes its files,
+# a resumed run continues it, bad input exits 2 with one line naming the key or file.
+# Usage: sfvo_train_cli.sh SFVO_TRAIN SFVO_SYNTH CONFIG_DIR
+set -u
+train="$1"; synth="$2"; configs="$3"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+expect_code() {  # expect_code CODE ARGS...: runs sfvo_train, checks the exit code (and one stderr line for 2)
+  local want="$1"; shift
+  "$train" "$@" >"$tmp/stdout" 2>"$tmp/stderr"; local got=$?
+  [ "$got" = "$want" ] || fail "exit $got, expected $want: $* ($(tail -3 "$tmp/stderr"))"
+  if [ "$want" = 2 ]; then [ "$(wc -l <"$tmp/stderr")" = 1 ] || fail "expected one line on stderr: $(cat "$tmp/stderr")"; fi
+}
+"$synth" --out "$tmp/data" --frames 5 --seed 3 --width 128 --height 64 --no-gray --threads 2 >/dev/null || fail "sfvo_synth"
+small=(--config "$configs/synthetic.json"
+       --set "data.train=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/data\", \"sequences\": [\"00\"]}]"
+       --set "data.validation=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/data\", \"sequences\": [\"00\"]}]"
+       --set data.samples.width=128 --set data.samples.height=64
+       --set model.stereo.num_transformer_layers=1 --set model.flow.num_transformer_layers=1
+       --set model.confidence.d_model=32 --set model.confidence.ffn_dim=64
+       --set training.progress=never --set training.device=cpu --set training.num_workers=1
+       --set training.output_dir="$tmp/run")
+
+expect_code 0 "${small[@]}" --set training.epochs=1
+for f in checkpoint.pt config.json train_log.jsonl loss.png; do [ -s "$tmp/run/$f" ] || fail "missing run/$f"; done
+[ "$(grep -c '"type":"train"' "$tmp/run/train_log.jsonl")" = 2 ] || fail "expected 2 steps in epoch 1"
+grep -q '"type":"validation"' "$tmp/run/train_log.jsonl" || fail "no validation record"
+grep -q '"ate_m"' "$tmp/run/train_log.jsonl" || fail "validation without ATE"
+grep -q '"num_transformer_layers": 1' "$tmp/run/config.json" || fail "resolved config lacks the override"
+
+expect_code 0 "${small[@]}" --set training.epochs=2 --resume "$tmp/run/checkpoint.pt"
+[ "$(grep -c '"type":"train"' "$tmp/run/train_log.jsonl")" = 4 ] || fail "resume did not continue to 4 steps"
+
+expect_code 2 "${small[@]}" --set training.lrr=1
+grep -q "training.lrr" "$tmp/stderr" || fail "unknown key not named: $(cat "$tmp/stderr")"
+expect_code 2 "${small[@]}" --set data.samples.width=100
+grep -q "width" "$tmp/stderr" || fail "bad width not named: $(cat "$tmp/stderr")"
+expect_code 2 --config "$tmp/missing.json"
+grep -q "missing.json" "$tmp/stderr" || fail "missing config not named"
+expect_code 2 "${small[@]}" --set "data.train=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/nowhere\", \"sequences\": [\"00\"]}]"
+grep -q "nowhere" "$tmp/stderr" || fail "missing dataset not named: $(cat "$tmp/stderr")"
+echo "sfvo_train CLI: ok"
