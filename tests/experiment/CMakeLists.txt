@@ -6,4 +6,6 @@ sfvo_add_test(test_experiment
 if(TARGET sfvo_train AND TARGET sfvo_synth)
   add_test(NAME sfvo_train_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sfvo_train_cli.sh $<TARGET_FILE:sfvo_train>
            $<TARGET_FILE:sfvo_synth> ${PROJECT_SOURCE_DIR}/configs)
+  set_tests_properties(sfvo_train_cli PROPERTIES
+    ENVIRONMENT "SFVO_LAUNCHER=${PROJECT_SOURCE_DIR}/tools/launch_distributed.sh")
 endif()

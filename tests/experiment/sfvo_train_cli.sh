@@ -31,6 +31,20 @@ grep -q '"num_transformer_layers": 1' "$tmp/run/config.json" || fail "resolved c
 expect_code 0 "${small[@]}" --set training.epochs=2 --resume "$tmp/run/checkpoint.pt"
 [ "$(grep -c '"type":"train"' "$tmp/run/train_log.jsonl")" = 4 ] || fail "resume did not continue to 4 steps"
 
+# Self-supervised fine-tuning from the run's checkpoint with the backbone frozen (no poses used).
+expect_code 0 "${small[@]}" --set training.epochs=1 --set loss.supervision=self --set training.freeze=backbone \
+  --set training.init.from=sfvo --set training.init.checkpoint="$tmp/run/checkpoint.pt" \
+  --set training.output_dir="$tmp/self"
+grep -q '"photo/fwd"' "$tmp/self/train_log.jsonl" || fail "self-supervised run logged no photometric term"
+grep -q '"trans"' "$tmp/self/train_log.jsonl" && fail "self-supervised run used the pose loss"
+
+# Two Gloo ranks on loopback, one sample each of the global batch of 2.
+if [ -n "${SFVO_LAUNCHER:-}" ]; then
+  bash "$SFVO_LAUNCHER" --nproc 2 --port 29613 --log-dir "$tmp/ranks" -- "$train" "${small[@]}" \
+    --set training.epochs=1 --set training.output_dir="$tmp/ddp" >"$tmp/ddp.out" 2>&1 || fail "2-rank run: $(tail -5 "$tmp/ddp.out")"
+  [ "$(grep -c '"type":"train"' "$tmp/ddp/train_log.jsonl")" = 2 ] || fail "2-rank run: expected 2 steps"
+fi
+
 expect_code 2 "${small[@]}" --set training.lrr=1
 grep -q "training.lrr" "$tmp/stderr" || fail "unknown key not named: $(cat "$tmp/stderr")"
 expect_code 2 "${small[@]}" --set data.samples.width=100
