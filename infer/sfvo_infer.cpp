@@ -7,12 +7,14 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/pipeline/classic_correspondences.h"
 #include "sfvo/pipeline/ground_truth_correspondences.h"
 #include "sfvo/pipeline/model_file.h"
+#include "sfvo/pipeline/network_correspondences.h"
 #include "sfvo/pipeline/run_sequence.h"
 
 namespace {
@@ -26,7 +28,17 @@ std::string required(const cxxopts::ParseResult& args, const std::string& flag) 
 }
 
 std::unique_ptr<sfvo::pipeline::CorrespondenceSource> make_source(const std::string& kind,
-                                                                  const cxxopts::ParseResult& args) {
+                                                                  const cxxopts::ParseResult& args,
+                                                                  std::optional<sfvo::pipeline::SfvoModelFile>& model) {
+  if (kind == "model") {
+    sfvo::pipeline::NetworkCorrespondencesOptions options;
+    options.width = static_cast<int>(model->input_width);
+    options.height = static_cast<int>(model->input_height);
+    options.size_divisor = static_cast<int>(model->size_divisor);
+    options.min_disparity = model->min_disparity;
+    options.device = torch::Device(args["device"].as<std::string>());
+    return std::make_unique<sfvo::pipeline::NetworkCorrespondences>(sfvo::pipeline::torchscript_network(*model), options);
+  }
   const auto max_points = args["max-points"].as<int64_t>();
   if (kind == "classic") {
     sfvo::pipeline::ClassicCorrespondencesOptions options;
@@ -82,13 +94,11 @@ int main(int argc, char** argv) {
     if (device == "cuda" && !torch::cuda::is_available()) {
       throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
     }
-    if (mode == "model" || args.count("model")) {
-      const std::string model = required(args, "model");
-      sfvo::pipeline::check_sfvo_model(model);
-      if (mode == "model") {
-        throw sfvo::InputError(model + ": --correspondence model is not implemented until the TorchScript export "
-                                       "lands (issue 6 §1); use --correspondence classic or gt");
-      }
+    std::optional<sfvo::pipeline::SfvoModelFile> model;
+    if (mode == "model") {
+      model = sfvo::pipeline::load_sfvo_model(required(args, "model"), torch::Device(device));
+    } else if (args.count("model")) {
+      sfvo::pipeline::check_sfvo_model(args["model"].as<std::string>());
     }
     sfvo::pipeline::RunOptions run;
     run.trajectory_path = required(args, "out");
@@ -104,6 +114,9 @@ int main(int argc, char** argv) {
 
     sfvo::pipeline::OdometryOptions odometry_options;
     odometry_options.solver.mode = sfvo::pnp_mode_from_string(args["solver"].as<std::string>());
+    // An exported model solves inside with the mode it was trained with; the covariance and the
+    // residual then use that mode's weights.
+    if (model) odometry_options.solver.mode = model->solver_mode;
     odometry_options.solver.iterations = args["iterations"].as<int>();
     odometry_options.covariance = !run.covariance_path.empty();
     // The synthetic ground truth belongs to KITTI's colour camera 2; the plain "kitti" kind opens gray.
@@ -111,7 +124,7 @@ int main(int argc, char** argv) {
     if (mode == "gt" && kind == "kitti") kind = "kitti-color";
     const auto sequence = sfvo::dataset::open_sequence(kind, args.count("root") ? args["root"].as<std::string>() : "",
                                                        args["sequence"].as<std::string>(), args["rig"].as<std::string>());
-    sfvo::pipeline::Odometry odometry(odometry_options, make_source(mode, args));
+    sfvo::pipeline::Odometry odometry(odometry_options, make_source(mode, args, model));
 
     std::signal(SIGINT, request_stop);
     std::signal(SIGTERM, request_stop);

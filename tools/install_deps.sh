@@ -9,6 +9,7 @@ packages=(
   libcxxopts-dev nlohmann-json3-dev catch2
   opencv-doc
   libgloo-dev
+  python3-torch  # the export test loads exported models with Python's torch.jit.load
 )
 missing=()
 for p in "${packages[@]}"; do

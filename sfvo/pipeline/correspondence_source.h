@@ -1,5 +1,6 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 #include <torch/torch.h>
 
@@ -24,6 +25,11 @@ struct FramePair {
   Correspondences forward;   ///< X_t seen along b_{t+1}; points [1, N_f, 3], confidence [1, N_f]
   Correspondences backward;  ///< X_{t+1} seen along b_t; points [1, N_b, 3], confidence [1, N_b]
   StereoCamera camera;       ///< of the resolution the correspondences were made at
+  /// The motion T_next_cur when the source solved it itself (an exported model runs the PnP inside):
+  /// R [1, 3, 3], t [1, 3] float64 CPU, and whether the solver marked it valid. Undefined otherwise:
+  /// the odometry solves.
+  torch::Tensor R_next_cur, t_next_cur;
+  bool solution_valid = false;
   /// The summed confidence of both directions over all 2·H·W pixels, before any subsampling: the
   /// share of the image the source trusts, in [0, 1].
   double weight_mass = 0.0;
@@ -44,6 +50,8 @@ class CorrespondenceSource {
   /// Correspondences between frames i and i+1 of `sequence`; appends its stage timings.
   /// Throws InputError naming the file when a frame or its ground truth is missing or unreadable.
   virtual FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) = 0;
+  /// The odometry's previous motion, before each pair(): a source that solves warm-starts from it.
+  virtual void set_warm_start(const Eigen::Isometry3d& T_next_cur) { (void)T_next_cur; }
 };
 
 /// Keeps the valid entries of a dense direction (batch 1), at most max_points of them (0: all)

@@ -35,4 +35,70 @@ int64_t check_sfvo_model(const std::string& path) {
   return version;
 }
 
+namespace {
+
+c10::IValue attribute(const torch::jit::Module& module, const std::string& path, const std::string& name,
+                      bool (c10::IValue::*is)() const, const char* type) {
+  if (!module.hasattr(name)) throw_input_error(path, 0, "the model attribute " + name, "none (an incomplete export)");
+  auto value = module.attr(name);
+  if (!(value.*is)()) throw_input_error(path, 0, name + " of type " + type, "type " + value.tagKind());
+  return value;
+}
+
+}  // namespace
+
+SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device) {
+  check_sfvo_model(path);
+  SfvoModelFile model;
+  model.module = torch::jit::load(path, device);
+  model.module.eval();
+  const auto& m = model.module;
+  model.input_height = attribute(m, path, "input_height", &c10::IValue::isInt, "int").toInt();
+  model.input_width = attribute(m, path, "input_width", &c10::IValue::isInt, "int").toInt();
+  model.size_divisor = attribute(m, path, "size_divisor", &c10::IValue::isInt, "int").toInt();
+  model.solver_iterations = attribute(m, path, "solver_iterations", &c10::IValue::isInt, "int").toInt();
+  model.min_disparity = attribute(m, path, "min_disparity", &c10::IValue::isDouble, "float").toDouble();
+  model.config_json = attribute(m, path, "sfvo_config", &c10::IValue::isString, "str").toStringRef();
+  const std::string mode = attribute(m, path, "solver_mode", &c10::IValue::isString, "str").toStringRef();
+  if (mode != "decoupled" && mode != "coupled") throw_input_error(path, 0, "solver_mode decoupled or coupled", "'" + mode + "'");
+  model.solver_mode = pnp_mode_from_string(mode);
+  if (model.input_height <= 0 || model.input_width <= 0 || model.size_divisor <= 0 ||
+      model.input_height % model.size_divisor != 0 || model.input_width % model.size_divisor != 0) {
+    throw_input_error(path, 0, "a positive input size that is a multiple of size_divisor",
+                      std::to_string(model.input_width) + "x" + std::to_string(model.input_height) + " (divisor " +
+                          std::to_string(model.size_divisor) + ")");
+  }
+  return model;
+}
+
+NetworkFunction torchscript_network(SfvoModelFile model) {
+  auto shared = std::make_shared<SfvoModelFile>(std::move(model));
+  return [shared](const NetworkInputs& in) {
+    const auto options = in.left_t.options();
+    const auto R_init = in.R_init.defined() ? in.R_init.to(options) : torch::eye(3, options).unsqueeze(0);
+    const auto t_init = in.t_init.defined() ? in.t_init.to(options) : torch::zeros({1, 3}, options);
+    const auto output = shared->module.forward({in.left_t, in.right_t, in.left_t1, in.right_t1, in.intrinsics,
+                                                in.baseline_m, R_init, t_init});
+    TORCH_CHECK(output.isTuple() && output.toTupleRef().elements().size() == 12,
+                "SFVO model: expected a 12-tuple from forward, got ", output.tagKind());
+    const auto& e = output.toTupleRef().elements();
+    NetworkFields f;
+    f.R_next_cur = e[0].toTensor();
+    f.t_next_cur = e[1].toTensor();
+    f.pose_valid = e[2].toTensor();
+    f.disparity_t = e[3].toTensor();
+    f.disparity_t1 = e[4].toTensor();
+    f.flow_forward = e[5].toTensor();
+    f.flow_backward = e[6].toTensor();
+    f.intrinsics = e[7].toTensor();
+    f.rotation_forward = e[8].toTensor();
+    f.rotation_backward = e[10].toTensor();
+    if (shared->solver_mode == PnpMode::kDecoupled) {
+      f.translation_forward = e[9].toTensor();
+      f.translation_backward = e[11].toTensor();
+    }
+    return f;
+  };
+}
+
 }  // namespace sfvo::pipeline

@@ -1,7 +1,12 @@
 #pragma once
 
+#include <torch/script.h>
+
 #include <cstdint>
 #include <string>
+
+#include "sfvo/pipeline/network_correspondences.h"
+#include "sfvo/solver/pnp_options.h"
 
 namespace sfvo::pipeline {
 
@@ -13,5 +18,25 @@ constexpr int64_t kSfvoFormatVersion = 1;
 /// Throws InputError naming the file when it is missing, not a TorchScript archive, has no
 /// sfvo_format_version attribute (not an SFVO model), or has another version.
 int64_t check_sfvo_model(const std::string& path);
+
+/// An exported SFVO model (sfvo/deploy/export.h) and what it records.
+struct SfvoModelFile {
+  torch::jit::Module module;
+  int64_t input_height = 0;
+  int64_t input_width = 0;
+  int64_t size_divisor = 0;
+  PnpMode solver_mode = PnpMode::kDecoupled;
+  int64_t solver_iterations = 0;
+  double min_disparity = 0.0;
+  std::string config_json;  ///< the resolved config of the run it came from
+};
+
+/// Loads an exported model onto `device` after check_sfvo_model's checks, and reads its attributes.
+/// Throws InputError naming the file and the attribute that is missing or of the wrong type.
+SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device);
+
+/// The model as the odometry's network: runs its forward (correspondences, confidence and the PnP
+/// warm-started from the odometry's previous motion) and returns the fields and the pose.
+NetworkFunction torchscript_network(SfvoModelFile model);
 
 }  // namespace sfvo::pipeline

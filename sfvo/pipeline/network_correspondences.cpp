@@ -71,6 +71,10 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
   inputs.right_t1 = prepare(b.right);
   inputs.intrinsics = camera.intrinsics().unsqueeze(0).to(options_.device);  // [1, 4]
   inputs.baseline_m = torch::tensor({camera.baseline_m}, torch::kFloat32).to(options_.device);
+  inputs.R_init = torch::from_blob(Eigen::Matrix3d(warm_start_.linear().transpose()).data(), {1, 3, 3}, torch::kFloat64)
+                      .to(options_.device, torch::kFloat32);  // row-major copy of R
+  inputs.t_init = torch::tensor({warm_start_.translation().x(), warm_start_.translation().y(), warm_start_.translation().z()},
+                                torch::kFloat64).view({1, 3}).to(options_.device, torch::kFloat32);
   timings.emplace_back("load", watch.elapsed_s());
 
   watch.restart();
@@ -104,6 +108,11 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
                               .to(torch::kFloat32);
   cv::resize(tensor_to_mat(confidence), out.confidence, a.left.size(), 0, 0, cv::INTER_NEAREST);
   out.image = a.left;
+  if (fields.R_next_cur.defined()) {
+    out.R_next_cur = cpu(fields.R_next_cur);
+    out.t_next_cur = cpu(fields.t_next_cur);
+    out.solution_valid = fields.pose_valid.to(torch::kCPU).all().item<bool>();
+  }
   timings.emplace_back("correspondences", watch.elapsed_s());
   return out;
 }

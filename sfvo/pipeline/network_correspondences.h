@@ -13,15 +13,20 @@ namespace sfvo::pipeline {
 /// correspondences are made of and the confidence maps. Shapes: disparities [1, 1, h, w],
 /// flows [1, 2, h, w] in 1/8 pixels; intrinsics [1, 4] at 1/8; maps [1, 1, h, w] (translation maps
 /// undefined for a coupled model).
+/// A model that solves the pose itself (an exported one) also returns it: R [1, 3, 3], t [1, 3],
+/// valid [1] bool; undefined otherwise.
 struct NetworkFields {
   torch::Tensor disparity_t, disparity_t1, flow_forward, flow_backward, intrinsics;
   torch::Tensor rotation_forward, translation_forward, rotation_backward, translation_backward;
+  torch::Tensor R_next_cur, t_next_cur, pose_valid;
 };
 
 /// Network-ready inputs of one frame pair (batch 1, on the model's device): images [1, 3, H, W]
-/// float RGB in [0, 255] at the network's size, intrinsics [1, 4] at that size, baseline_m [1].
+/// float RGB in [0, 255] at the network's size, intrinsics [1, 4] at that size, baseline_m [1],
+/// and the warm start of a model that solves (the previous motion; R_init [1, 3, 3], t_init [1, 3]).
 struct NetworkInputs {
   torch::Tensor left_t, right_t, left_t1, right_t1, intrinsics, baseline_m;
+  torch::Tensor R_init, t_init;
 };
 
 /// Runs a model: the in-process SfvoNetwork while training validates (sfvo/experiment), or an
@@ -49,10 +54,12 @@ class NetworkCorrespondences final : public CorrespondenceSource {
   NetworkCorrespondences(NetworkFunction network, const NetworkCorrespondencesOptions& options);
   std::string name() const override { return "model"; }
   FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override;
+  void set_warm_start(const Eigen::Isometry3d& T_next_cur) override { warm_start_ = T_next_cur; }
 
  private:
   NetworkFunction network_;
   NetworkCorrespondencesOptions options_;
+  Eigen::Isometry3d warm_start_ = Eigen::Isometry3d::Identity();
 };
 
 /// The network input size for an image of width x height: options' size, or the image's rounded

@@ -72,6 +72,7 @@ void split_by_depth(Correspondences& c, double Z0, double softness) {
 FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
   FrameResult result;
   result.index = index_ + 1;
+  source_->set_warm_start(T_next_cur_);
   FramePair pair = source_->pair(sequence, index_, result.timings);
 
   Stopwatch watch;
@@ -90,7 +91,12 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
   const auto t_init = torch::tensor({t_prev.x(), t_prev.y(), t_prev.z()}, torch::kFloat64).view({1, 3});
 
   torch::Tensor R = R_init, t = t_init;
-  if (result.correspondences >= options_.solver.min_correspondences) {
+  if (pair.R_next_cur.defined()) {
+    // The source solved (an exported model, warm-started from T_next_cur_ above).
+    result.solver_valid = pair.solution_valid;
+    R = pair.R_next_cur;
+    t = pair.t_next_cur;
+  } else if (result.correspondences >= options_.solver.min_correspondences) {
     PnpProblem problem = confidence_problem;
     const bool learned_split = problem.forward.defined() ? problem.forward.translation_weights.defined()
                                                          : problem.backward.translation_weights.defined();

@@ -147,12 +147,11 @@ TEST_CASE("sfvo_infer rejects an SFVO model of another format version", "[pipeli
   CHECK_THAT(r.output, Catch::Contains(model) && Catch::Contains("version 99"));
 }
 
-TEST_CASE("sfvo_infer says that the model path awaits the export for a genuine model", "[pipeline][infer]") {
+TEST_CASE("sfvo_infer names the attribute an incomplete SFVO model lacks", "[pipeline][infer]") {
   const std::string model = scripted_module("sfvo.pt", true, 1);
   const auto r = run_infer("--model " + model + " --root /nonexistent --sequence 00 --out /tmp/unused.txt");
-  INFO(r.output);
   CHECK(r.exit_code == 2);
-  CHECK_THAT(r.output, Catch::Contains("not implemented until the TorchScript export"));
+  CHECK_THAT(r.output, Catch::Contains(model) && Catch::Contains("input_height"));
 }
 
 TEST_CASE("sfvo_infer usage errors exit with code 2", "[pipeline][infer]") {

@@ -1,0 +1,125 @@
+#include "sfvo/deploy/export.h"
+
+#include <torch/csrc/jit/frontend/tracer.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "sfvo/config/experiment_config.h"
+#include "sfvo/core/atomic_file.h"
+#include "sfvo/core/error.h"
+#include "sfvo/training/checkpoint.h"
+
+namespace sfvo::deploy {
+
+void ExportOptions::validate(int64_t divisor) const {
+  std::string problems;
+  auto rule = [&](bool ok, const std::string& what) {
+    if (!ok) problems += (problems.empty() ? "" : "; ") + what;
+  };
+  rule(height > 0 && height % divisor == 0,
+       "height = " + std::to_string(height) + " violates > 0 and a multiple of " + std::to_string(divisor));
+  rule(width > 0 && width % divisor == 0,
+       "width = " + std::to_string(width) + " violates > 0 and a multiple of " + std::to_string(divisor));
+  if (!problems.empty()) throw std::invalid_argument("export: " + problems);
+}
+
+namespace {
+
+std::string attribute_name(std::string name) {
+  std::string out;
+  for (char c : name) out += c == '.' ? std::string("__") : std::string(1, c);
+  return out;
+}
+
+}  // namespace
+
+torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptions& options) {
+  options.validate(network->options().size_divisor());
+  network->eval();
+  torch::NoGradGuard no_grad;
+
+  torch::jit::Module module("SfvoInference");
+  // The module holds the network's own tensors, so the tracer finds each parameter as an attribute
+  // of `self` instead of baking it into the graph as a constant.
+  for (const auto& p : network->named_parameters()) module.register_parameter(attribute_name(p.key()), p.value(), false);
+  for (const auto& b : network->named_buffers()) module.register_buffer(attribute_name(b.key()), b.value());
+  const auto& solver = network->solver()->options();
+  module.register_attribute("sfvo_format_version", c10::IntType::get(), kExportFormatVersion);
+  module.register_attribute("input_height", c10::IntType::get(), options.height);
+  module.register_attribute("input_width", c10::IntType::get(), options.width);
+  module.register_attribute("size_divisor", c10::IntType::get(), network->options().size_divisor());
+  module.register_attribute("solver_mode", c10::StringType::get(), to_string(solver.mode));
+  module.register_attribute("solver_iterations", c10::IntType::get(), static_cast<int64_t>(solver.iterations));
+  module.register_attribute("min_disparity", c10::FloatType::get(), network->options().min_disparity);
+  module.register_attribute("sfvo_config", c10::StringType::get(), options.config_json);
+
+  // Example inputs of the exported size: a textured pair, so that every branch is exercised.
+  const auto device = network->parameters().front().device();
+  const auto image_options = torch::TensorOptions().device(device);
+  auto image = [&] { return torch::rand({1, 3, options.height, options.width}, image_options) * 255.0; };
+  const double f = static_cast<double>(options.width);
+  torch::jit::Stack inputs = {
+      image(), image(), image(), image(),
+      torch::tensor({f, f, (options.width - 1) / 2.0, (options.height - 1) / 2.0}, image_options).view({1, 4}),
+      torch::full({1}, 0.5, image_options), torch::eye(3, image_options).unsqueeze(0), torch::zeros({1, 3}, image_options)};
+  const bool decoupled = solver.mode == PnpMode::kDecoupled;
+  auto traced = [&](torch::jit::Stack stack) -> torch::jit::Stack {
+    model::SfvoInputs in;
+    in.left_t = stack[0].toTensor();
+    in.right_t = stack[1].toTensor();
+    in.left_t1 = stack[2].toTensor();
+    in.right_t1 = stack[3].toTensor();
+    in.intrinsics = stack[4].toTensor();
+    in.baseline_m = stack[5].toTensor();
+    in.R_init = stack[6].toTensor();
+    in.t_init = stack[7].toTensor();
+    const auto out = network->forward(in);
+    const auto& c = out.confidence;
+    std::vector<c10::IValue> fields = {out.pose.R_next_cur, out.pose.t_next_cur, out.pose.valid, out.disparity_t,
+                                       out.disparity_t1, out.flow_forward, out.flow_backward, out.intrinsics,
+                                       c.rotation_forward, decoupled ? c.translation_forward : c.rotation_forward,
+                                       c.rotation_backward, decoupled ? c.translation_backward : c.rotation_backward};
+    return {c10::ivalue::Tuple::create(std::move(fields))};
+  };
+  auto state = torch::jit::tracer::trace(
+                   inputs, traced, [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/false,
+                   /*force_outplace=*/false, &module,
+                   {"left_t", "right_t", "left_t1", "right_t1", "intrinsics", "baseline_m", "R_init", "t_init"})
+                   .first;
+  const auto name = c10::QualifiedName(*module.type()->name(), "forward");
+  auto* function = module._ivalue()->compilation_unit()->create_function(name, state->graph);
+  module.type()->addMethod(function);
+  return module;
+}
+
+model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string* config_json, int solver_iterations) {
+  const auto contents = training::read_checkpoint(path);
+  const auto found = contents.strings.find("config/resolved");
+  if (found == contents.strings.end() || found->second.empty()) {
+    throw_input_error(path, "config/resolved: expected the run's resolved config, got none");
+  }
+  config::ExperimentConfig config;
+  try {
+    config = config::parse_experiment_config(config::Json::parse(found->second), path + " (config/resolved)");
+  } catch (const config::Json::exception& e) {
+    throw_input_error(path, std::string("config/resolved: expected JSON, got: ") + e.what());
+  }
+  if (solver_iterations > 0) config.solver.iterations = solver_iterations;
+  config::validate(config, path + " (config/resolved)");
+  model::SfvoNetwork network(config.model, config.solver);
+  training::load_checkpoint_weights(path, *network);
+  if (config_json != nullptr) *config_json = found->second;
+  return network;
+}
+
+std::pair<int64_t, int64_t> trained_input_size(const std::string& config_json) {
+  const auto config = config::parse_experiment_config(config::Json::parse(config_json, nullptr, false), "config/resolved");
+  return {config.data.samples.height, config.data.samples.width};
+}
+
+void save_module(torch::jit::Module& module, const std::string& path) {
+  write_file_atomically(path, [&](std::ostream& out) { module.save(out); });
+}
+
+}  // namespace sfvo::deploy

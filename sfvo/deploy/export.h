@@ -1,0 +1,56 @@
+#pragma once
+
+#include <torch/script.h>
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <string>
+
+#include "sfvo/model/sfvo_network.h"
+
+namespace sfvo::deploy {
+
+/// The format of exported models: attribute `sfvo_format_version` (pipeline::kSfvoFormatVersion).
+constexpr int64_t kExportFormatVersion = 1;
+
+/// What an export fixes besides the weights.
+struct ExportOptions {
+  /// The input size (multiples of the network's size divisor): the trace fixes every shape.
+  int64_t height = 0;
+  int64_t width = 0;
+  /// The resolved experiment config (JSON text), stored as attribute `sfvo_config`.
+  std::string config_json;
+  /// Throws std::invalid_argument naming the field.
+  void validate(int64_t size_divisor) const;
+};
+
+/// The whole inference pass of the network — UniMatch stereo and flow, the dense correspondences,
+/// the confidence head and the PnP warm-started from an input motion — traced into a TorchScript
+/// module, from C++. The parameters and buffers become the module's attributes (named with "__"
+/// for "."), not constants.
+///
+/// forward(left_t, right_t, left_t1, right_t1 [1, 3, H, W] float RGB 0..255, intrinsics [1, 4] at
+/// (H, W), baseline_m [1], R_init [1, 3, 3], t_init [1, 3]) returns the tuple
+/// (R [1, 3, 3], t [1, 3], valid [1] bool, disparity_t, disparity_t1 [1, 1, h, w], flow_forward,
+///  flow_backward [1, 2, h, w], intrinsics_eighth [1, 4], rotation_forward, translation_forward,
+///  rotation_backward, translation_backward [1, 1, h, w]), (h, w) = (H/8, W/8); a coupled model
+/// repeats its one map per direction as the translation maps.
+/// Attributes: sfvo_format_version, input_height, input_width, size_divisor, solver_mode
+/// ("decoupled" | "coupled"), solver_iterations, min_disparity, sfvo_config.
+/// The network is put in eval() mode and is left in it.
+torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptions& options);
+
+/// Builds the network of a training checkpoint (its resolved config's model and solver sections)
+/// with its weights; `solver_iterations` > 0 replaces the solver's K (inference is warm-started
+/// and needs fewer). `config_json` receives the resolved config. Throws InputError naming the file.
+model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string* config_json = nullptr,
+                                           int solver_iterations = 0);
+
+/// (height, width) of the training samples in a resolved config (data.samples; 0 where the run kept
+/// the sequences' size). Throws InputError for text that is not a config.
+std::pair<int64_t, int64_t> trained_input_size(const std::string& config_json);
+
+/// Writes the module atomically. Throws InputError naming the path.
+void save_module(torch::jit::Module& module, const std::string& path);
+
+}  // namespace sfvo::deploy

@@ -1,0 +1,18 @@
+sfvo_add_test(test_deploy
+  SOURCES
+    test_export.cpp
+    ../model/sfvo_test_scene.cpp
+  DEPS sfvo::deploy sfvo::model sfvo::core)
+# The Python side of the export check uses Debian's python3-torch (the system interpreter: a
+# pyenv or venv python3 earlier on PATH usually has no torch).
+find_program(SFVO_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SFVO_SYSTEM_PYTHON)
+  execute_process(COMMAND ${SFVO_SYSTEM_PYTHON} -c "import torch, numpy" RESULT_VARIABLE _py_torch OUTPUT_QUIET ERROR_QUIET)
+endif()
+if(SFVO_SYSTEM_PYTHON AND _py_torch EQUAL 0)
+  target_compile_definitions(test_deploy PRIVATE SFVO_PYTHON_TORCH="${SFVO_SYSTEM_PYTHON}"
+                             SFVO_RUN_EXPORTED_PY="${CMAKE_CURRENT_SOURCE_DIR}/run_exported.py")
+else()
+  message(WARNING "tests/deploy: no /usr/bin/python3 with torch (apt-get install python3-torch): "
+                  "the Python half of the export check is skipped")
+endif()

@@ -1,0 +1,128 @@
+// TorchScript export: the traced module against the C++ network, from C++ and from Python.
+#include <catch2/catch.hpp>
+
+#include <torch/script.h>
+
+#include <cstdlib>
+#include <fstream>
+
+#include "sfvo/core/error.h"
+#include "sfvo/core/npy.h"
+#include "sfvo/deploy/export.h"
+#include "tests/model/sfvo_test_scene.h"
+#include "tests/support.h"
+
+namespace {
+
+constexpr int64_t kH = 64, kW = 128;
+
+double relative_error(const torch::Tensor& a, const torch::Tensor& b) {
+  const auto x = a.to(torch::kFloat64), y = b.to(torch::kFloat64);
+  return ((x - y).abs().max() / y.abs().max().clamp_min(1e-12)).item<double>();
+}
+
+// A network with every weight moved off its initialisation, so that each one matters.
+sfvo::model::SfvoNetwork perturbed_network(sfvo::PnpMode mode) {
+  torch::manual_seed(21);
+  sfvo::PnpOptions solver;
+  solver.mode = mode;
+  solver.iterations = 8;
+  sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(), solver);
+  torch::NoGradGuard no_grad;
+  for (auto& p : net->parameters()) p.add_(0.01 * torch::randn_like(p));
+  return net;
+}
+
+struct Case {
+  sfvo::model::SfvoInputs inputs;
+  std::vector<torch::IValue> stack;
+};
+
+// A scene other than the tracing example, with a warm start away from the identity.
+Case scene_case(int64_t seed) {
+  auto scene = sfvo::test::plane_scene(kH, kW, 7.0, 0.4, seed);
+  Case c;
+  c.inputs = scene.inputs;
+  c.inputs.R_init = torch::eye(3).unsqueeze(0);
+  c.inputs.t_init = torch::tensor({0.0f, 0.0f, -0.3f}).view({1, 3});
+  c.stack = {c.inputs.left_t, c.inputs.right_t, c.inputs.left_t1, c.inputs.right_t1, c.inputs.intrinsics,
+             c.inputs.baseline_m, c.inputs.R_init, c.inputs.t_init};
+  return c;
+}
+
+std::string export_to_file(sfvo::model::SfvoNetwork& net, const std::string& name) {
+  sfvo::deploy::ExportOptions options;
+  options.height = kH;
+  options.width = kW;
+  options.config_json = "{\"note\": \"test\"}";
+  auto module = sfvo::deploy::export_network(net, options);
+  const std::string path = sfvo::test::make_temp_dir("sfvo_export") + "/" + name;
+  sfvo::deploy::save_module(module, path);
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("an exported model gives the C++ network's poses and maps on new inputs", "[deploy][export]") {
+  for (const auto mode : {sfvo::PnpMode::kDecoupled, sfvo::PnpMode::kCoupled}) {
+    CAPTURE(sfvo::to_string(mode));
+    auto net = perturbed_network(mode);
+    const std::string path = export_to_file(net, "model.pt");
+    auto loaded = torch::jit::load(path);
+    CHECK(loaded.attr("sfvo_format_version").toInt() == sfvo::deploy::kExportFormatVersion);
+    CHECK(loaded.attr("input_height").toInt() == kH);
+    CHECK(loaded.attr("input_width").toInt() == kW);
+    CHECK(loaded.attr("solver_mode").toStringRef() == sfvo::to_string(mode));
+    CHECK(loaded.attr("sfvo_config").toStringRef() == "{\"note\": \"test\"}");
+    // Parameters are attributes of the module, not constants of the graph.
+    CHECK(loaded.named_parameters().size() == net->named_parameters().size());
+    for (int64_t seed : {31, 32}) {
+      const auto c = scene_case(seed);
+      torch::NoGradGuard no_grad;
+      const auto expected = net->forward(c.inputs);
+      const auto got = loaded.forward(c.stack).toTupleRef().elements();
+      REQUIRE(got.size() == 12);
+      CHECK(relative_error(got[0].toTensor(), expected.pose.R_next_cur) <= 1e-5);
+      CHECK(relative_error(got[1].toTensor(), expected.pose.t_next_cur) <= 1e-5);
+      CHECK(got[2].toTensor().equal(expected.pose.valid));
+      CHECK(relative_error(got[3].toTensor(), expected.disparity_t) <= 1e-5);
+      CHECK(relative_error(got[5].toTensor(), expected.flow_forward) <= 1e-5);
+      CHECK(relative_error(got[10].toTensor(), expected.confidence.rotation_backward) <= 1e-5);
+      if (mode == sfvo::PnpMode::kDecoupled) {
+        CHECK(relative_error(got[9].toTensor(), expected.confidence.translation_forward) <= 1e-5);
+      }
+    }
+  }
+}
+
+TEST_CASE("Python's torch.jit.load runs an exported model to the same poses", "[deploy][export][python]") {
+#ifndef SFVO_PYTHON_TORCH
+  WARN("skipped: no python3 with torch at configure time (apt-get install python3-torch)");
+#else
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  const std::string path = export_to_file(net, "model.pt");
+  const auto c = scene_case(33);
+  const std::string dir = sfvo::test::make_temp_dir("sfvo_export_py");
+  const char* names[] = {"left_t", "right_t", "left_t1", "right_t1", "intrinsics", "baseline_m", "R_init", "t_init"};
+  for (size_t i = 0; i < 8; ++i) sfvo::write_npy(dir + "/" + names[i] + ".npy", c.stack[i].toTensor());
+  const std::string command = std::string(SFVO_PYTHON_TORCH) + " " + SFVO_RUN_EXPORTED_PY + " " + path + " " + dir;
+  REQUIRE(std::system(command.c_str()) == 0);
+  torch::NoGradGuard no_grad;
+  const auto expected = net->forward(c.inputs);
+  CHECK(relative_error(sfvo::read_npy(dir + "/py_R.npy"), expected.pose.R_next_cur) <= 1e-5);
+  CHECK(relative_error(sfvo::read_npy(dir + "/py_t.npy"), expected.pose.t_next_cur) <= 1e-5);
+  CHECK(relative_error(sfvo::read_npy(dir + "/py_rotation_forward.npy"), expected.confidence.rotation_forward) <= 1e-5);
+#endif
+}
+
+TEST_CASE("export rejects sizes the network cannot take and checkpoints that are not SFVO's", "[deploy][export]") {
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  sfvo::deploy::ExportOptions options;
+  options.height = 60;
+  options.width = kW;
+  CHECK_THROWS_WITH(sfvo::deploy::export_network(net, options), Catch::Contains("height = 60"));
+  const std::string dir = sfvo::test::make_temp_dir("sfvo_export_bad");
+  std::ofstream(dir + "/ckpt.pt") << "not a checkpoint";
+  CHECK_THROWS_AS(sfvo::deploy::network_from_checkpoint(dir + "/ckpt.pt"), sfvo::InputError);
+  CHECK_THROWS_WITH(sfvo::deploy::network_from_checkpoint(dir + "/ckpt.pt"), Catch::Contains("ckpt.pt"));
+}

@@ -1,0 +1,59 @@
+// sfvo_export: turns a training checkpoint into a TorchScript model for sfvo_infer (no Python).
+#include <cxxopts.hpp>
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "sfvo/core/error.h"
+#include "sfvo/deploy/export.h"
+
+int main(int argc, char** argv) {
+  cxxopts::Options cli("sfvo_export", "Exports an SFVO checkpoint as a TorchScript model of a fixed input size");
+  cli.add_options()
+      ("checkpoint", "training checkpoint (runs/NAME/checkpoint.pt)", cxxopts::value<std::string>())
+      ("out", "TorchScript file to write", cxxopts::value<std::string>())
+      ("height", "input height (0: the checkpoint's data.samples.height)", cxxopts::value<int64_t>()->default_value("0"))
+      ("width", "input width (0: the checkpoint's data.samples.width)", cxxopts::value<int64_t>()->default_value("0"))
+      ("iterations", "solver iterations K of the exported model (0: the training config's)",
+       cxxopts::value<int>()->default_value("0"))
+      ("device", "cpu or cuda: where the traced model's tensors live", cxxopts::value<std::string>()->default_value("cpu"))
+      ("h,help", "this help");
+  try {
+    const auto args = cli.parse(argc, argv);
+    if (args.count("help")) {
+      std::cout << cli.help() << "\n";
+      return 0;
+    }
+    if (!args.count("checkpoint") || !args.count("out")) {
+      throw sfvo::InputError("usage: expected --checkpoint CKPT --out model.pt, got " +
+                             std::string(args.count("checkpoint") ? "no --out" : "no --checkpoint") + " (see --help)");
+    }
+    const auto checkpoint = args["checkpoint"].as<std::string>();
+    sfvo::deploy::ExportOptions options;
+    auto network = sfvo::deploy::network_from_checkpoint(checkpoint, &options.config_json, args["iterations"].as<int>());
+    const auto sizes = sfvo::deploy::trained_input_size(options.config_json);
+    options.height = args["height"].as<int64_t>() > 0 ? args["height"].as<int64_t>() : sizes.first;
+    options.width = args["width"].as<int64_t>() > 0 ? args["width"].as<int64_t>() : sizes.second;
+    const std::string device = args["device"].as<std::string>();
+    if (device != "cpu" && device != "cuda") throw sfvo::InputError("--device: expected cpu or cuda, got '" + device + "'");
+    network->to(torch::Device(device));
+    auto module = sfvo::deploy::export_network(network, options);
+    sfvo::deploy::save_module(module, args["out"].as<std::string>());
+    std::printf("sfvo_export: %s -> %s (%ldx%ld, %s)\n", checkpoint.c_str(), args["out"].as<std::string>().c_str(),
+                static_cast<long>(options.width), static_cast<long>(options.height), device.c_str());
+    return 0;
+  } catch (const cxxopts::exceptions::exception& e) {
+    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
+    return 2;
+  } catch (const sfvo::InputError& e) {
+    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
+    return 1;
+  }
+}
