@@ -3,9 +3,9 @@ sfvo_add_test(test_experiment
     test_train_experiment.cpp
     ../dataset/synth_fixture.cpp
   DEPS sfvo::experiment sfvo::config sfvo::dataset nlohmann_json::nlohmann_json)
-if(TARGET sfvo_train AND TARGET sfvo_synth)
+if(TARGET sfvo_train AND TARGET sfvo_synth AND TARGET sfvo_export)
   add_test(NAME sfvo_train_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sfvo_train_cli.sh $<TARGET_FILE:sfvo_train>
-           $<TARGET_FILE:sfvo_synth> ${PROJECT_SOURCE_DIR}/configs)
+           $<TARGET_FILE:sfvo_synth> ${PROJECT_SOURCE_DIR}/configs $<TARGET_FILE:sfvo_export> $<TARGET_FILE:sfvo_infer>)
   set_tests_properties(sfvo_train_cli PROPERTIES
     ENVIRONMENT "SFVO_LAUNCHER=${PROJECT_SOURCE_DIR}/tools/launch_distributed.sh")
 endif()

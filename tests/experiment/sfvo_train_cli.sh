@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # sfvo_train from the shell on configs/synthetic.json (shrunk by --set): a run writes its files,
-# a resumed run continues it, bad input exits 2 with one line naming the key or file.
-# Usage: sfvo_train_cli.sh SFVO_TRAIN SFVO_SYNTH CONFIG_DIR
+# a resumed run continues it with the losses of an uninterrupted run, the exported model runs in
+# sfvo_infer, bad input exits 2 with one line naming the key or file.
+# Usage: sfvo_train_cli.sh SFVO_TRAIN SFVO_SYNTH CONFIG_DIR SFVO_EXPORT SFVO_INFER
 set -u
-train="$1"; synth="$2"; configs="$3"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+train="$1"; synth="$2"; configs="$3"; export_bin="$4"; infer="$5"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 expect_code() {  # expect_code CODE ARGS...: runs sfvo_train, checks the exit code (and one stderr line for 2)
   local want="$1"; shift
@@ -30,6 +31,18 @@ grep -q '"num_transformer_layers": 1' "$tmp/run/config.json" || fail "resolved c
 
 expect_code 0 "${small[@]}" --set training.epochs=2 --resume "$tmp/run/checkpoint.pt"
 [ "$(grep -c '"type":"train"' "$tmp/run/train_log.jsonl")" = 4 ] || fail "resume did not continue to 4 steps"
+# The interrupted-and-resumed run has the loss sequence of an uninterrupted one.
+expect_code 0 "${small[@]}" --set training.epochs=2 --set training.output_dir="$tmp/straight"
+totals() { grep -o '"type":"train".*"total":[^,]*' "$1" | sed 's/.*"total"://'; }
+[ "$(totals "$tmp/run/train_log.jsonl")" = "$(totals "$tmp/straight/train_log.jsonl")" ] ||
+  fail "resumed losses differ: $(totals "$tmp/run/train_log.jsonl" | tr '\n' ' ') vs $(totals "$tmp/straight/train_log.jsonl" | tr '\n' ' ')"
+
+# Export the trained model and run it over the sequence with sfvo_infer.
+"$export_bin" --checkpoint "$tmp/run/checkpoint.pt" --out "$tmp/model.pt" --iterations 10 >/dev/null || fail "sfvo_export"
+"$infer" --model "$tmp/model.pt" --dataset kitti-color --root "$tmp/data" --sequence 00 --out "$tmp/traj.txt" \
+  --health "$tmp/health.csv" --save-confidence "$tmp/conf" --no-progress >"$tmp/infer.out" 2>&1 || fail "sfvo_infer: $(cat "$tmp/infer.out")"
+[ "$(wc -l <"$tmp/traj.txt")" = 5 ] || fail "expected 5 poses from sfvo_infer"
+[ -s "$tmp/conf/000000.png" ] || fail "no confidence overlay"
 
 # Self-supervised fine-tuning from the run's checkpoint with the backbone frozen (no poses used).
 expect_code 0 "${small[@]}" --set training.epochs=1 --set loss.supervision=self --set training.freeze=backbone \
