@@ -62,6 +62,7 @@ void read_section(JsonObject& in, model::ObjectiveOptions& out) {
   in.read_choice("supervision", out.supervision,
                  {{"pose", model::Supervision::kPose}, {"self", model::Supervision::kSelf}});
   in.read("photometric_weight", out.photometric_weight);
+  in.read("correspondence_supervision_weight", out.correspondence_supervision_weight);
   in.read_choice("correspondence_resolution", out.terms.correspondence.resolution,
                  {{"flow", loss::CorrespondenceResolution::kFlow}, {"image", loss::CorrespondenceResolution::kImage}});
   in.read("erode_mask", out.terms.correspondence.erode_mask);
@@ -74,6 +75,7 @@ Json write_section(const model::ObjectiveOptions& o) {
   Json j;
   j["supervision"] = model::to_string(o.supervision);
   j["photometric_weight"] = o.photometric_weight;
+  j["correspondence_supervision_weight"] = o.correspondence_supervision_weight;
   j["correspondence_resolution"] =
       o.terms.correspondence.resolution == loss::CorrespondenceResolution::kFlow ? "flow" : "image";
   j["erode_mask"] = o.terms.correspondence.erode_mask;

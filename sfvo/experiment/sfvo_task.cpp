@@ -30,7 +30,14 @@ loss::LossTerms SfvoTrainableModel::training_step(const dataset::StereoPairBatch
   }
   const auto inputs = network_inputs(batch);
   const auto output = network_->forward(inputs);
-  return model::objective(inputs, output, batch.T_next_cur, objective_);
+  model::DenseTargets targets;
+  targets.disparity = batch.disparity;
+  targets.disparity_valid = batch.disparity_valid;
+  targets.flow_forward = batch.flow_fw;
+  targets.flow_forward_valid = batch.flow_fw_valid;
+  targets.flow_backward = batch.flow_bw;
+  targets.flow_backward_valid = batch.flow_bw_valid;
+  return model::objective(inputs, output, batch.T_next_cur, objective_, &targets);
 }
 
 std::vector<std::string> SfvoTrainableModel::freeze_prefixes(training::FreezeGroup group) const {

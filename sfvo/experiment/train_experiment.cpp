@@ -33,7 +33,7 @@ training::TrainResult train_experiment(const config::ExperimentConfig& config, c
 
   dataset::SampleOptions samples = config.data.samples;
   samples.require_pose = config.loss.supervision == model::Supervision::kPose;
-  samples.load_dense_ground_truth = false;
+  samples.load_dense_ground_truth = config.loss.correspondence_supervision_weight > 0;
   auto train_set = std::make_shared<const dataset::StereoPairDataset>(
       dataset::open_sequence_sets(config.data.train), samples);
   dataset::LoaderOptions loader;

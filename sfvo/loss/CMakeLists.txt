@@ -8,5 +8,6 @@ sfvo_add_library(sfvo_loss
     confidence_loss.cpp
     correspondence_loss.cpp
     sfvo_loss.cpp
+    flow_supervision.cpp
   DEPS sfvo::geometry sfvo::core)
 add_library(sfvo::loss ALIAS sfvo_loss)

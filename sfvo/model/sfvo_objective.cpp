@@ -8,6 +8,7 @@
 #include "sfvo/geometry/se3.h"
 #include "sfvo/loss/confidence_loss.h"
 #include "sfvo/loss/correspondence_loss.h"
+#include "sfvo/loss/flow_supervision.h"
 
 namespace F = torch::nn::functional;
 
@@ -30,6 +31,9 @@ void ObjectiveOptions::validate() const {
   };
   rule(photometric_weight >= 0 && std::isfinite(photometric_weight),
        "loss.photometric_weight = " + std::to_string(photometric_weight) + " violates >= 0 and finite");
+  rule(correspondence_supervision_weight >= 0 && std::isfinite(correspondence_supervision_weight),
+       "loss.correspondence_supervision_weight = " + std::to_string(correspondence_supervision_weight) +
+           " violates >= 0 and finite");
   const auto& c = terms.confidence;
   rule(c.reference_margin >= 0 && c.reference_margin < 1,
        "loss.reference_margin = " + std::to_string(c.reference_margin) + " violates in [0, 1)");
@@ -184,10 +188,40 @@ loss::LossTerms self_supervised_loss(const SfvoInputs& in, const SfvoOutput& out
   return terms;
 }
 
+loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight) {
+  const int64_t factor = targets.disparity.size(2) / output.disparity_t.size(2);
+  TORCH_CHECK(factor >= 1 && output.disparity_t.size(2) * factor == targets.disparity.size(2) &&
+                  output.disparity_t.size(3) * factor == targets.disparity.size(3),
+              "correspondence_supervision_loss: expected targets at an integer multiple of the output's ",
+              output.disparity_t.sizes(), ", got ", targets.disparity.sizes());
+  loss::LossTerms terms;
+  auto term = [&](const char* name, const torch::Tensor& prediction, const torch::Tensor& field, const torch::Tensor& valid) {
+    const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
+    terms.add(name, weight * loss::end_point_error(prediction, target.values, target.valid));
+  };
+  term("epe/stereo_t", output.disparity_t, targets.disparity, targets.disparity_valid);
+  term("epe/flow_fwd", output.flow_forward, targets.flow_forward, targets.flow_forward_valid);
+  term("epe/flow_bwd", output.flow_backward, targets.flow_backward, targets.flow_backward_valid);
+  return terms;
+}
+
 loss::LossTerms objective(const SfvoInputs& inputs, const SfvoOutput& output, const torch::Tensor& T_next_cur,
-                          const ObjectiveOptions& options) {
-  if (options.supervision == Supervision::kSelf) return self_supervised_loss(inputs, output, options);
-  return supervised_loss(inputs, output, T_next_cur, options.terms);
+                          const ObjectiveOptions& options, const DenseTargets* targets) {
+  loss::LossTerms terms = options.supervision == Supervision::kSelf
+                              ? self_supervised_loss(inputs, output, options)
+                              : supervised_loss(inputs, output, T_next_cur, options.terms);
+  if (options.correspondence_supervision_weight > 0) {
+    const bool complete = targets != nullptr && targets->disparity.defined() && targets->disparity_valid.defined() &&
+                          targets->flow_forward.defined() && targets->flow_forward_valid.defined() &&
+                          targets->flow_backward.defined() && targets->flow_backward_valid.defined();
+    if (!complete) {
+      throw std::invalid_argument(
+          "loss.correspondence_supervision_weight > 0: expected dense ground-truth disparity and forward and backward "
+          "flow in every training sample (sfvo_synth data with stride 1), got a batch without them");
+    }
+    terms.add_all("", correspondence_supervision_loss(output, *targets, options.correspondence_supervision_weight));
+  }
+  return terms;
 }
 
 }  // namespace sfvo::model

@@ -25,6 +25,10 @@ struct ObjectiveOptions {
   loss::SfvoLossOptions terms;
   /// λ of the self-supervised photometric term.
   double photometric_weight = 1.0;
+  /// λ_epe of the supervised correspondence terms against dense ground truth (synthetic data):
+  /// end-point errors at 1/8 of the disparity at t and both flows. An extension beyond the paper
+  /// for training UniMatch from random weights; 0 (the default) leaves them out.
+  double correspondence_supervision_weight = 0.0;
   /// Throws std::invalid_argument naming every field that violates its rule.
   void validate() const;
 };
@@ -54,8 +58,23 @@ loss::LossTerms supervised_loss(const SfvoInputs& inputs, const SfvoOutput& outp
 loss::LossTerms self_supervised_loss(const SfvoInputs& inputs, const SfvoOutput& output,
                                      const ObjectiveOptions& options = {});
 
-/// supervised_loss or self_supervised_loss by options.supervision (T_next_cur unused for kSelf).
+/// Dense ground truth of frame t's left image at the input resolution (the synthetic datasets
+/// have it). Shapes: disparity [B, 1, H, W], flow_forward (t -> t+1) and flow_backward (t+1 -> t,
+/// on frame t+1) [B, 2, H, W], in pixels; the *_valid masks [B, 1, H, W].
+struct DenseTargets {
+  torch::Tensor disparity, disparity_valid;
+  torch::Tensor flow_forward, flow_forward_valid;
+  torch::Tensor flow_backward, flow_backward_valid;
+};
+
+/// λ_epe · (EPE(disparity_t) + EPE(flow_fwd) + EPE(flow_bwd)) at the network's 1/8 grid, terms
+/// "epe/stereo_t", "epe/flow_fwd", "epe/flow_bwd" (loss::reduce_field brings the targets to 1/8).
+loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight);
+
+/// supervised_loss or self_supervised_loss by options.supervision (T_next_cur unused for kSelf),
+/// plus correspondence_supervision_loss when options.correspondence_supervision_weight > 0.
+/// Throws std::invalid_argument when that weight is set and `targets` is null or incomplete.
 loss::LossTerms objective(const SfvoInputs& inputs, const SfvoOutput& output, const torch::Tensor& T_next_cur,
-                          const ObjectiveOptions& options);
+                          const ObjectiveOptions& options, const DenseTargets* targets = nullptr);
 
 }  // namespace sfvo::model

@@ -9,6 +9,7 @@ namespace sfvo {
 namespace {
 
 // Norms below this are treated as zero vectors (their weight is zero by then anyway).
+constexpr double kMaxPointNorm = 1e6;  // metres
 constexpr double kTinyNorm = 1e-12;
 
 torch::Tensor safe_normalize(const torch::Tensor& v) {
@@ -68,8 +69,10 @@ Direction prepare(const Correspondences& c, bool forward, bool coupled) {
   // Replace non-finite entries before any arithmetic: even a masked-out NaN would turn into NaN
   // gradients in the ops that precede the mask.
   const auto w_t_raw = coupled ? c.rotation_weights : c.translation_weights;
-  auto ok = torch::isfinite(c.points).all(-1) & torch::isfinite(c.bearings).all(-1) &
-            torch::isfinite(c.rotation_weights) & torch::isfinite(w_t_raw);
+  // Points beyond kMaxPointNorm count as non-finite: their squares and sums would overflow float32
+  // in the normal equations (and no depth that far carries a usable translation constraint).
+  auto ok = torch::isfinite(c.points).all(-1) & (c.points.abs().amax(-1) < kMaxPointNorm) &
+            torch::isfinite(c.bearings).all(-1) & torch::isfinite(c.rotation_weights) & torch::isfinite(w_t_raw);
   if (c.mask.defined()) ok = ok & c.mask;
   const auto unit_z = torch::zeros_like(c.bearings).index_fill_(-1, torch::tensor({2}, c.points.device()), 1.0);
   const auto zero = torch::zeros_like(c.rotation_weights);
@@ -253,6 +256,7 @@ PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tenso
   PnpSolution solution;
   torch::Tensor R = R_start, t = t_start;
   torch::Tensor healthy = torch::ones({B}, options.dtype(torch::kBool));
+  torch::Tensor failed = torch::zeros({B}, options.dtype(torch::kBool));
   for (int k = 0; k < options_.iterations; ++k) {
     if (coupled) {
       auto step = coupled_step(fwd, bwd, R, t, options_);
@@ -279,8 +283,15 @@ PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tenso
       t = translation.t;
       healthy = rotation_ok & translation.healthy;
     }
+    // A problem whose iterate turned non-finite (overflowing depths, say) restarts from the warm
+    // start and stays invalid, so that no NaN reaches the next iteration's SVD or the gradients.
+    const auto step_finite = torch::isfinite(R).flatten(1).all(1) & torch::isfinite(t).all(1);  // [B]
+    failed = failed | ~step_finite;
+    R = torch::where(failed.view({B, 1, 1}), R_start, R);
+    t = torch::where(failed.view({B, 1}), t_start, t);
     if (options_.record_history) solution.history.emplace_back(R, t);
   }
+  healthy = healthy & ~failed;
 
   const auto finite = torch::isfinite(R).flatten(1).all(1) & torch::isfinite(t).all(1);
   solution.valid = healthy & finite & (count >= options_.min_correspondences);

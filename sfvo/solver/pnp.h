@@ -49,6 +49,7 @@ struct PnpSolution {
 ///                A_b = R (sum w^t_b P_b) R^T, r_b = R sum w^t_b P_b R^T X_{t+1}.
 /// Differentiable with respect to points, bearings and weights. No NaN or inf leaves it, in the
 /// forward or the backward pass; degenerate problems are flagged in PnpSolution::valid.
+/// Non-finite entries and points farther than 1e6 m (an overflow guard) are ignored.
 class PnpSolverImpl : public torch::nn::Module {
  public:
   explicit PnpSolverImpl(const PnpOptions& options = {});

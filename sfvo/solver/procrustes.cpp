@@ -53,7 +53,10 @@ ProcrustesResult procrustes_rotation(const torch::Tensor& H) {
   TORCH_CHECK(H.dim() == 3 && H.size(1) == 3 && H.size(2) == 3, "procrustes_rotation: expected H [B, 3, 3], got ",
               H.sizes());
   TORCH_CHECK(H.is_floating_point(), "procrustes_rotation: expected a floating point H, got ", H.scalar_type());
-  const auto outputs = ProcrustesFunction::apply(H);
+  // LAPACK fails to converge on non-finite input (and CUDA's SVD returns NaN): such a problem gets
+  // H = 0, whose zero singular values flag the rotation as unobservable.
+  const auto finite = torch::isfinite(H).flatten(1).all(1).view({-1, 1, 1});  // [B, 1, 1]
+  const auto outputs = ProcrustesFunction::apply(torch::where(finite, H, torch::zeros_like(H)));
   return {outputs[0], outputs[1]};
 }
 

@@ -85,3 +85,22 @@ TEST_CASE("a short CPU training run lowers the loss and the pose error on its tr
   REQUIRE(log.validations.size() == 1);
   CHECK(log.validations[0]["metrics"]["ate_m"].get<double>() >= 0.0);
 }
+
+TEST_CASE("the supervised correspondence stage lowers the end-point errors against the synthetic ground truth",
+          "[experiment][slow]") {
+  auto config = tiny_experiment(sfvo::test::make_temp_dir("sfvo_train_epe"));
+  config.training.epochs = 10;  // 20 steps
+  config.training.validate_every_epochs = 0;
+  config.loss.correspondence_supervision_weight = 1.0;
+  const auto result = sfvo::experiment::train_experiment(config);
+  REQUIRE(result.status == sfvo::training::TrainStatus::kCompleted);
+  const Log log = read_log(config.training.output_dir + "/train_log.jsonl");
+  REQUIRE(log.steps.size() == 20);
+  // Measured on the CI-like machine: stereo 0.98 -> 0.73 px, flows 1.4 -> 0.36 and 1.2 -> 0.36 px.
+  for (const auto& [term, factor] : std::vector<std::pair<std::string, double>>{
+           {"epe/stereo_t", 1.2}, {"epe/flow_fwd", 2.0}, {"epe/flow_bwd", 2.0}}) {
+    const double first = mean_of(log, 0, 4, term), last = mean_of(log, 16, 4, term);
+    CAPTURE(term, first, last);
+    CHECK(last * factor < first);
+  }
+}

@@ -4,4 +4,5 @@ sfvo_add_test(test_loss
     test_pose_loss.cpp
     test_confidence_loss.cpp
     test_correspondence_loss.cpp
+    test_flow_supervision.cpp
   DEPS sfvo::loss)

@@ -104,3 +104,34 @@ TEST_CASE("the photometric term with the true motion equals the flow term of the
   // The confidence maps at 0.5 are above the 0.15 margin: no reference penalty.
   CHECK(terms.term("conf/fwd/ref_r").item<double>() == Approx(0.0));
 }
+
+TEST_CASE("correspondence supervision adds lambda times the end-point errors at 1/8", "[model][objective]") {
+  sfvo::model::SfvoOutput out;
+  out.disparity_t = torch::full({1, 1, 2, 4}, 1.5f);
+  out.flow_forward = torch::zeros({1, 2, 2, 4});
+  out.flow_forward.select(1, 0).fill_(1.0f);
+  out.flow_backward = torch::zeros({1, 2, 2, 4});
+  sfvo::model::DenseTargets targets;
+  targets.disparity = torch::full({1, 1, 16, 32}, 12.0f);   // 1.5 px at 1/8: no error
+  targets.disparity_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  targets.flow_forward = torch::zeros({1, 2, 16, 32});
+  targets.flow_forward.select(1, 0).fill_(16.0f);          // 2 px at 1/8: error 1
+  targets.flow_forward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  targets.flow_backward = torch::zeros({1, 2, 16, 32});
+  targets.flow_backward.select(1, 1).fill_(-24.0f);        // (0, -3) at 1/8: error 3
+  targets.flow_backward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  const auto terms = sfvo::model::correspondence_supervision_loss(out, targets, 0.5);
+  CHECK(terms.term("epe/stereo_t").item<double>() == Approx(0.0).margin(1e-5));
+  CHECK(terms.term("epe/flow_fwd").item<double>() == Approx(0.5));
+  CHECK(terms.term("epe/flow_bwd").item<double>() == Approx(1.5));
+  CHECK(terms.total.item<double>() == Approx(2.0));
+
+  sfvo::model::ObjectiveOptions options;
+  options.supervision = sfvo::model::Supervision::kSelf;
+  options.correspondence_supervision_weight = 1.0;
+  auto scene = sfvo::test::plane_scene(64, 128, 8.0, 0.5, 4);
+  sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  const auto full = net->forward(scene.inputs);
+  CHECK_THROWS_WITH(sfvo::model::objective(scene.inputs, full, scene.T_next_cur, options, nullptr),
+                    Catch::Contains("correspondence_supervision_weight"));
+}

@@ -131,6 +131,33 @@ TEST_CASE("points at infinity and NaN observations are ignored, not propagated",
   CHECK(rotation_error_deg(solution.R_next_cur, data.R_true).item<double>() < 1e-3);
 }
 
+TEST_CASE("finite points whose products overflow float32 give an invalid finite solution, no exception",
+          "[solver][degenerate]") {
+  torch::manual_seed(26);
+  auto data = small_problem(2, 30);
+  for (auto* c : {&data.problem.forward, &data.problem.backward}) {
+    c->points = c->points.to(torch::kFloat32);
+    c->bearings = c->bearings.to(torch::kFloat32);
+    c->rotation_weights = c->rotation_weights.to(torch::kFloat32);
+    c->translation_weights = c->translation_weights.to(torch::kFloat32);
+  }
+  // Problem 1: forward depths near float32's limit, whose squares would overflow to inf: ignored,
+  // the backward direction alone still gives the pose.
+  auto points = data.problem.forward.points.clone();
+  points.select(0, 1).mul_(3e37f);
+  data.problem.forward.points = points;
+  const auto one_direction = solve_and_check_finite(data.problem);
+  CHECK(one_direction.valid.all().item<bool>());
+  CHECK(rotation_error_deg(one_direction.R_next_cur.to(torch::kFloat64), data.R_true).max().item<double>() < 1e-2);
+  // Both directions of problem 1 that far: nothing is left to solve it with.
+  auto back = data.problem.backward.points.clone();
+  back.select(0, 1).mul_(3e37f);
+  data.problem.backward.points = back;
+  const auto none_left = solve_and_check_finite(data.problem);
+  CHECK(none_left.valid[0].item<bool>());
+  CHECK_FALSE(none_left.valid[1].item<bool>());
+}
+
 TEST_CASE("identical bearings make the translation unobservable and are flagged", "[solver][degenerate]") {
   torch::manual_seed(26);
   auto data = small_problem();

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <limits>
+
 #include "sfvo/geometry/so3.h"
 #include "sfvo/solver/procrustes.h"
 #include "sfvo/solver/synthetic_problem.h"
@@ -41,4 +43,14 @@ TEST_CASE("procrustes gradient matches central differences, also with the reflec
       CHECK(grad.view(-1)[i].item<double>() == Approx(numeric).margin(1e-7));
     }
   }
+}
+
+TEST_CASE("procrustes of a non-finite H returns a finite rotation and zero singular values", "[solver][procrustes]") {
+  auto H = torch::eye(3, torch::kFloat64).unsqueeze(0).repeat({2, 1, 1});
+  H[1][0][1] = std::numeric_limits<double>::quiet_NaN();
+  H[1][2][2] = std::numeric_limits<double>::infinity();
+  const auto result = sfvo::procrustes_rotation(H);
+  CHECK(torch::isfinite(result.R).all().item<bool>());
+  CHECK(result.singular_values[1].abs().max().item<double>() == 0.0);
+  CHECK(sfvo::test::max_abs_diff(result.R[0], torch::eye(3, torch::kFloat64)) < 1e-12);
 }

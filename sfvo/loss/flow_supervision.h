@@ -1,0 +1,26 @@
+#pragma once
+
+#include <torch/torch.h>
+
+namespace sfvo::loss {
+
+/// A dense field at a reduced resolution and where it is defined.
+struct ReducedField {
+  torch::Tensor values;  ///< [B, C, H/f, W/f], in pixels of the reduced resolution
+  torch::Tensor valid;   ///< [B, 1, H/f, W/f] bool
+};
+
+/// The ground truth a 1/f network output is compared with: the mean of each f x f block's valid
+/// values, divided by f (pixel units of the reduced grid, whose pixel centres are the blocks'
+/// centres), valid where at least `min_valid_share` of the block is. Non-finite values count as
+/// invalid. Shapes: field [B, C, H, W] (H, W multiples of f), valid [B, 1, H, W] (bool or 0/1).
+ReducedField reduce_field(const torch::Tensor& field, const torch::Tensor& valid, int64_t factor,
+                          double min_valid_share = 0.5);
+
+/// Mean end-point error ‖prediction − target‖₂ over the valid pixels (0 when none is), the
+/// supervised correspondence loss of the synthetic pretraining stage (an extension beyond the
+/// paper, whose L_corr is self-supervised). Shapes: prediction, target [B, C, h, w]; valid
+/// [B, 1, h, w]. Units: pixels of (h, w).
+torch::Tensor end_point_error(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid);
+
+}  // namespace sfvo::loss
