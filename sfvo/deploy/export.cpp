@@ -53,6 +53,10 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   module.register_attribute("solver_iterations", c10::IntType::get(), static_cast<int64_t>(solver.iterations));
   module.register_attribute("min_disparity", c10::FloatType::get(), network->options().min_disparity);
   module.register_attribute("sfvo_config", c10::StringType::get(), options.config_json);
+  // A trace records the device of the tensors it creates (identity warm starts, pixel grids), so
+  // the model runs where it was traced; sfvo_infer checks this attribute against --device.
+  const auto traced_on = network->parameters().front().device();
+  module.register_attribute("device", c10::StringType::get(), std::string(traced_on.is_cuda() ? "cuda" : "cpu"));
 
   // Example inputs of the exported size: a textured pair, so that every branch is exercised.
   const auto device = network->parameters().front().device();

@@ -36,7 +36,8 @@ struct ExportOptions {
 ///  rotation_backward, translation_backward [1, 1, h, w]), (h, w) = (H/8, W/8); a coupled model
 /// repeats its one map per direction as the translation maps.
 /// Attributes: sfvo_format_version, input_height, input_width, size_divisor, solver_mode
-/// ("decoupled" | "coupled"), solver_iterations, min_disparity, sfvo_config.
+/// ("decoupled" | "coupled"), solver_iterations, min_disparity, sfvo_config, device ("cpu" |
+/// "cuda": the trace fixes the device of the tensors it creates, so export where it will run).
 /// The network is put in eval() mode and is left in it.
 torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptions& options);
 

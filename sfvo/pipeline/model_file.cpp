@@ -50,7 +50,8 @@ c10::IValue attribute(const torch::jit::Module& module, const std::string& path,
 SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device) {
   check_sfvo_model(path);
   SfvoModelFile model;
-  model.module = torch::jit::load(path, device);
+  // Read on the CPU: the attributes are checked before anything is moved to the device.
+  model.module = torch::jit::load(path, torch::kCPU);
   model.module.eval();
   const auto& m = model.module;
   model.input_height = attribute(m, path, "input_height", &c10::IValue::isInt, "int").toInt();
@@ -59,6 +60,12 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
   model.solver_iterations = attribute(m, path, "solver_iterations", &c10::IValue::isInt, "int").toInt();
   model.min_disparity = attribute(m, path, "min_disparity", &c10::IValue::isDouble, "float").toDouble();
   model.config_json = attribute(m, path, "sfvo_config", &c10::IValue::isString, "str").toStringRef();
+  model.device = attribute(m, path, "device", &c10::IValue::isString, "str").toStringRef();
+  const std::string wanted = device.is_cuda() ? "cuda" : "cpu";
+  if (model.device != wanted) {
+    throw_input_error(path, 0, "a model exported for " + wanted + " (sfvo_export --device " + wanted + ")",
+                      "one exported for " + model.device);
+  }
   const std::string mode = attribute(m, path, "solver_mode", &c10::IValue::isString, "str").toStringRef();
   if (mode != "decoupled" && mode != "coupled") throw_input_error(path, 0, "solver_mode decoupled or coupled", "'" + mode + "'");
   model.solver_mode = pnp_mode_from_string(mode);
@@ -68,6 +75,7 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
                       std::to_string(model.input_width) + "x" + std::to_string(model.input_height) + " (divisor " +
                           std::to_string(model.size_divisor) + ")");
   }
+  model.module.to(device);
   return model;
 }
 

@@ -29,10 +29,12 @@ struct SfvoModelFile {
   int64_t solver_iterations = 0;
   double min_disparity = 0.0;
   std::string config_json;  ///< the resolved config of the run it came from
+  std::string device;       ///< "cpu" or "cuda": where it was traced, and so where it runs
 };
 
 /// Loads an exported model onto `device` after check_sfvo_model's checks, and reads its attributes.
-/// Throws InputError naming the file and the attribute that is missing or of the wrong type.
+/// Throws InputError naming the file and the attribute that is missing or of the wrong type, or
+/// when the model was exported for another device type.
 SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device);
 
 /// The model as the odometry's network: runs its forward (correspondences, confidence and the PnP

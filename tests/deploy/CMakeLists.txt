@@ -2,7 +2,7 @@ sfvo_add_test(test_deploy
   SOURCES
     test_export.cpp
     ../model/sfvo_test_scene.cpp
-  DEPS sfvo::deploy sfvo::model sfvo::core)
+  DEPS sfvo::deploy sfvo::pipeline sfvo::model sfvo::core)
 # The Python side of the export check uses Debian's python3-torch (the system interpreter: a
 # pyenv or venv python3 earlier on PATH usually has no torch).
 find_program(SFVO_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

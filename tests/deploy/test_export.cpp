@@ -9,6 +9,7 @@
 #include "sfvo/core/error.h"
 #include "sfvo/core/npy.h"
 #include "sfvo/deploy/export.h"
+#include "sfvo/pipeline/model_file.h"
 #include "tests/model/sfvo_test_scene.h"
 #include "tests/support.h"
 
@@ -125,4 +126,27 @@ TEST_CASE("export rejects sizes the network cannot take and checkpoints that are
   std::ofstream(dir + "/ckpt.pt") << "not a checkpoint";
   CHECK_THROWS_AS(sfvo::deploy::network_from_checkpoint(dir + "/ckpt.pt"), sfvo::InputError);
   CHECK_THROWS_WITH(sfvo::deploy::network_from_checkpoint(dir + "/ckpt.pt"), Catch::Contains("ckpt.pt"));
+}
+
+TEST_CASE("the inference loader reads an export's attributes and refuses another device", "[deploy][export]") {
+  auto net = perturbed_network(sfvo::PnpMode::kCoupled);
+  const std::string path = export_to_file(net, "coupled.pt");
+  const auto model = sfvo::pipeline::load_sfvo_model(path, torch::kCPU);
+  CHECK(model.input_height == kH);
+  CHECK(model.input_width == kW);
+  CHECK(model.solver_mode == sfvo::PnpMode::kCoupled);
+  CHECK(model.solver_iterations == 8);
+  CHECK(model.device == "cpu");
+  CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(path, torch::Device(torch::kCUDA, 0)),
+                    Catch::Contains(path) && Catch::Contains("exported for cpu"));
+  // The odometry's network function returns the model's own pose and no translation maps.
+  auto network = sfvo::pipeline::torchscript_network(model);
+  const auto c = scene_case(34);
+  sfvo::pipeline::NetworkInputs in{c.inputs.left_t, c.inputs.right_t, c.inputs.left_t1, c.inputs.right_t1,
+                                   c.inputs.intrinsics, c.inputs.baseline_m, c.inputs.R_init, c.inputs.t_init};
+  const auto fields = network(in);
+  CHECK(fields.R_next_cur.sizes() == torch::IntArrayRef({1, 3, 3}));
+  CHECK_FALSE(fields.translation_forward.defined());
+  torch::NoGradGuard no_grad;
+  CHECK(relative_error(fields.t_next_cur, net->forward(c.inputs).pose.t_next_cur) <= 1e-5);
 }
