@@ -14,11 +14,20 @@ python3 -c 'import torch; print("torch", torch.__version__, "cuda", torch.versio
 cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release -DSFVO_WITHOUT_OPENCV=ON \
   -DCMAKE_PREFIX_PATH="$torch_prefix;$PWD/.device/deps" -DSFVO_SHARED_DIR="$PWD/.device/shared" \
   -DCMAKE_CUDA_ARCHITECTURES=90 >"$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
-cmake --build build-gpu -j 16 >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
+# SFVO_GPU_LEAN=1 builds only what the [cuda] tests and the benchmarks need (a short device lease).
+targets=()
+[ -n "${SFVO_GPU_LEAN:-}" ] && targets=(--target sfvo_bench test_solver test_model test_loss)
+cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
 echo "build ok"
-ctest --test-dir build-gpu -j 8 --output-on-failure >"$out/ctest.log" 2>&1 || true
-tail -5 "$out/ctest.log"
-grep -E "Failed|\*\*\*" "$out/ctest.log" | head -20 || true
+if [ -z "${SFVO_GPU_LEAN:-}" ]; then
+  ctest --test-dir build-gpu -j 8 --output-on-failure >"$out/ctest.log" 2>&1 || true
+  tail -5 "$out/ctest.log"
+  grep -E "Failed|\*\*\*" "$out/ctest.log" | head -20 || true
+else
+  ./build-gpu/tests/solver/test_solver 2>&1 | tail -2
+  ./build-gpu/tests/model/test_model "[sfvo],[objective],[parity]" 2>&1 | tail -2
+  ./build-gpu/tests/loss/test_loss 2>&1 | tail -2
+fi
 for t in solver model; do ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -2; done
 # Each stage bounded, so one slow stage cannot cost the others' results.
 stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
