@@ -3,6 +3,7 @@
 #include <torch/csrc/jit/frontend/tracer.h>
 
 #include <algorithm>
+#include <functional>
 #include <stdexcept>
 
 #include "sfvo/config/experiment_config.h"
@@ -30,6 +31,19 @@ std::string attribute_name(std::string name) {
   std::string out;
   for (char c : name) out += c == '.' ? std::string("__") : std::string(1, c);
   return out;
+}
+
+// Traces `fn` on `inputs` with the module as `self` (its attributes become the graph's parameter
+// reads) and adds the graph as method `name`.
+void add_traced_method(torch::jit::Module& module, const std::string& name, torch::jit::Stack inputs,
+                       const std::vector<std::string>& argument_names,
+                       const std::function<torch::jit::Stack(torch::jit::Stack)>& fn) {
+  auto state = torch::jit::tracer::trace(
+                   std::move(inputs), fn, [](const torch::autograd::Variable&) { return std::string(); },
+                   /*strict=*/false, /*force_outplace=*/false, &module, argument_names)
+                   .first;
+  const auto qualified = c10::QualifiedName(*module.type()->name(), name);
+  module.type()->addMethod(module._ivalue()->compilation_unit()->create_function(qualified, state->graph));
 }
 
 }  // namespace
@@ -63,22 +77,13 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   const auto image_options = torch::TensorOptions().device(device);
   auto image = [&] { return torch::rand({1, 3, options.height, options.width}, image_options) * 255.0; };
   const double f = static_cast<double>(options.width);
-  torch::jit::Stack inputs = {
-      image(), image(), image(), image(),
-      torch::tensor({f, f, (options.width - 1) / 2.0, (options.height - 1) / 2.0}, image_options).view({1, 4}),
-      torch::full({1}, 0.5, image_options), torch::eye(3, image_options).unsqueeze(0), torch::zeros({1, 3}, image_options)};
+  const auto left_t = image(), right_t = image(), left_t1 = image(), right_t1 = image();
+  const auto intrinsics =
+      torch::tensor({f, f, (options.width - 1) / 2.0, (options.height - 1) / 2.0}, image_options).view({1, 4});
+  const auto baseline = torch::full({1}, 0.5, image_options);
+  const auto R_init = torch::eye(3, image_options).unsqueeze(0), t_init = torch::zeros({1, 3}, image_options);
   const bool decoupled = solver.mode == PnpMode::kDecoupled;
-  auto traced = [&](torch::jit::Stack stack) -> torch::jit::Stack {
-    model::SfvoInputs in;
-    in.left_t = stack[0].toTensor();
-    in.right_t = stack[1].toTensor();
-    in.left_t1 = stack[2].toTensor();
-    in.right_t1 = stack[3].toTensor();
-    in.intrinsics = stack[4].toTensor();
-    in.baseline_m = stack[5].toTensor();
-    in.R_init = stack[6].toTensor();
-    in.t_init = stack[7].toTensor();
-    const auto out = network->forward(in);
+  auto pose_tuple = [decoupled](const model::SfvoOutput& out) -> torch::jit::Stack {
     const auto& c = out.confidence;
     std::vector<c10::IValue> fields = {out.pose.R_next_cur, out.pose.t_next_cur, out.pose.valid, out.disparity_t,
                                        out.disparity_t1, out.flow_forward, out.flow_backward, out.intrinsics,
@@ -86,14 +91,43 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
                                        c.rotation_backward, decoupled ? c.translation_backward : c.rotation_backward};
     return {c10::ivalue::Tuple::create(std::move(fields))};
   };
-  auto state = torch::jit::tracer::trace(
-                   inputs, traced, [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/false,
-                   /*force_outplace=*/false, &module,
-                   {"left_t", "right_t", "left_t1", "right_t1", "intrinsics", "baseline_m", "R_init", "t_init"})
-                   .first;
-  const auto name = c10::QualifiedName(*module.type()->name(), "forward");
-  auto* function = module._ivalue()->compilation_unit()->create_function(name, state->graph);
-  module.type()->addMethod(function);
+
+  add_traced_method(module, "forward", {left_t, right_t, left_t1, right_t1, intrinsics, baseline, R_init, t_init},
+                    {"left_t", "right_t", "left_t1", "right_t1", "intrinsics", "baseline_m", "R_init", "t_init"},
+                    [&](torch::jit::Stack s) {
+                      model::SfvoInputs in;
+                      in.left_t = s[0].toTensor();
+                      in.right_t = s[1].toTensor();
+                      in.left_t1 = s[2].toTensor();
+                      in.right_t1 = s[3].toTensor();
+                      in.intrinsics = s[4].toTensor();
+                      in.baseline_m = s[5].toTensor();
+                      in.R_init = s[6].toTensor();
+                      in.t_init = s[7].toTensor();
+                      return pose_tuple(network->forward(in));
+                    });
+  add_traced_method(module, "stereo", {left_t, right_t}, {"left", "right"}, [&](torch::jit::Stack s) {
+    const auto match = network->match_stereo(s[0].toTensor(), s[1].toTensor());
+    return torch::jit::Stack{c10::ivalue::Tuple::create({match.disparity, match.features})};
+  });
+  const auto stereo_t = network->match_stereo(left_t, right_t), stereo_t1 = network->match_stereo(left_t1, right_t1);
+  add_traced_method(
+      module, "pair",
+      {left_t, left_t1, stereo_t.disparity, stereo_t.features, stereo_t1.disparity, stereo_t1.features, intrinsics,
+       baseline, R_init, t_init},
+      {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m",
+       "R_init", "t_init"},
+      [&](torch::jit::Stack s) {
+        model::SfvoInputs in;
+        in.left_t = s[0].toTensor();
+        in.left_t1 = s[1].toTensor();
+        in.intrinsics = s[6].toTensor();
+        in.baseline_m = s[7].toTensor();
+        in.R_init = s[8].toTensor();
+        in.t_init = s[9].toTensor();
+        return pose_tuple(network->forward_with_stereo(in, {s[2].toTensor(), s[3].toTensor()},
+                                                       {s[4].toTensor(), s[5].toTensor()}));
+      });
   return module;
 }
 

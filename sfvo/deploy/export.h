@@ -35,6 +35,10 @@ struct ExportOptions {
 ///  flow_backward [1, 2, h, w], intrinsics_eighth [1, 4], rotation_forward, translation_forward,
 ///  rotation_backward, translation_backward [1, 1, h, w]), (h, w) = (H/8, W/8); a coupled model
 /// repeats its one map per direction as the translation maps.
+/// Two more methods split the pass so that a sequence runner matches each frame's stereo once:
+/// stereo(left, right) -> (disparity [1, 1, h, w], features [1, C, h, w]) and
+/// pair(left_t, left_t1, disparity_t, features_t, disparity_t1, features_t1, intrinsics, baseline_m,
+/// R_init, t_init) -> the tuple of forward; pair of the stereo outputs equals forward.
 /// Attributes: sfvo_format_version, input_height, input_width, size_divisor, solver_mode
 /// ("decoupled" | "coupled"), solver_iterations, min_disparity, sfvo_config, device ("cpu" |
 /// "cuda": the trace fixes the device of the tensors it creates, so export where it will run).

@@ -7,17 +7,26 @@
 
 namespace sfvo::experiment {
 
-pipeline::NetworkFunction in_process_network(model::SfvoNetwork network) {
-  return [network](const pipeline::NetworkInputs& in) mutable {
+namespace {
+
+class InProcessNetwork final : public pipeline::CorrespondenceNetwork {
+ public:
+  explicit InProcessNetwork(model::SfvoNetwork network) : network_(std::move(network)) {}
+
+  pipeline::StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) override {
+    const auto match = network_->match_stereo(left, right);
+    return {match.disparity, match.features};
+  }
+
+  pipeline::NetworkFields pair(const pipeline::NetworkInputs& in, const pipeline::StereoState& t,
+                               const pipeline::StereoState& t1) override {
     model::SfvoInputs inputs;
     inputs.left_t = in.left_t;
-    inputs.right_t = in.right_t;
     inputs.left_t1 = in.left_t1;
-    inputs.right_t1 = in.right_t1;
     inputs.intrinsics = in.intrinsics;
     inputs.baseline_m = in.baseline_m;
     inputs.solve = false;
-    const auto out = network->forward(inputs);
+    const auto out = network_->forward_with_stereo(inputs, {t.disparity, t.features}, {t1.disparity, t1.features});
     pipeline::NetworkFields f;
     f.disparity_t = out.disparity_t;
     f.disparity_t1 = out.disparity_t1;
@@ -29,7 +38,16 @@ pipeline::NetworkFunction in_process_network(model::SfvoNetwork network) {
     f.rotation_backward = out.confidence.rotation_backward;
     f.translation_backward = out.confidence.translation_backward;
     return f;
-  };
+  }
+
+ private:
+  model::SfvoNetwork network_;
+};
+
+}  // namespace
+
+std::shared_ptr<pipeline::CorrespondenceNetwork> in_process_network(model::SfvoNetwork network) {
+  return std::make_shared<InProcessNetwork>(std::move(network));
 }
 
 OdometryValidator::OdometryValidator(model::SfvoNetwork network,

@@ -11,9 +11,9 @@
 
 namespace sfvo::experiment {
 
-/// The fields of an in-process network for the odometry (its own solve is skipped: the odometry
-/// runs its own, warm-started from the previous frame).
-pipeline::NetworkFunction in_process_network(model::SfvoNetwork network);
+/// An in-process network for the odometry (its own solve is skipped: the odometry runs its own,
+/// warm-started from the previous frame).
+std::shared_ptr<pipeline::CorrespondenceNetwork> in_process_network(model::SfvoNetwork network);
 
 struct OdometryValidatorOptions {
   /// Frames of each sequence to run, the first included (0: all).

@@ -100,20 +100,47 @@ std::pair<torch::Tensor, torch::Tensor> depth_fields(const DenseDirection& d, in
 
 }  // namespace
 
+StereoMatch SfvoNetworkImpl::match_stereo(const torch::Tensor& left, const torch::Tensor& right) {
+  TORCH_CHECK(left.defined() && right.defined() && left.dim() == 4 && left.sizes() == right.sizes(),
+              "SfvoNetwork::match_stereo: expected left and right [B, 3, H, W] of one shape, got ",
+              left.defined() ? left.sizes() : c10::IntArrayRef{}, " and ", right.defined() ? right.sizes() : c10::IntArrayRef{});
+  unimatch::MatchRequest request;
+  request.full_resolution = false;
+  request.task = unimatch::Task::kStereo;
+  const auto out = stereo_model()->forward(unimatch::normalize_imagenet(left), unimatch::normalize_imagenet(right), request);
+  return {out.propagated, out.feature0};
+}
+
 SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
   check_inputs(in, options_.size_divisor());
   const int64_t b = in.left_t.size(0);
+  // Stereo on both frames in one batch: [t; t+1].
+  const auto both = match_stereo(torch::cat({in.left_t, in.left_t1}, 0), torch::cat({in.right_t, in.right_t1}, 0));
+  return forward_with_stereo(in, {both.disparity.narrow(0, 0, b), both.features.narrow(0, 0, b)},
+                             {both.disparity.narrow(0, b, b), both.features.narrow(0, b, b)});
+}
+
+SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const StereoMatch& stereo_t,
+                                                const StereoMatch& stereo_t1) {
+  auto checked = in;  // the right images are not needed here; stand-ins satisfy the shared checks
+  if (!checked.right_t.defined()) checked.right_t = in.left_t;
+  if (!checked.right_t1.defined()) checked.right_t1 = in.left_t1;
+  check_inputs(checked, options_.size_divisor());
+  const int64_t b = in.left_t.size(0);
+  const int64_t h8 = in.left_t.size(2) / options_.flow.upsample_factor, w8 = in.left_t.size(3) / options_.flow.upsample_factor;
+  for (const auto& [name, s] : {std::pair{"stereo_t", &stereo_t}, std::pair{"stereo_t1", &stereo_t1}}) {
+    TORCH_CHECK(s->disparity.defined() && s->disparity.dim() == 4 && s->disparity.size(0) == b &&
+                    s->disparity.size(1) == 1 && s->disparity.size(2) == h8 && s->disparity.size(3) == w8 &&
+                    s->features.defined() && s->features.dim() == 4 && s->features.size(0) == b &&
+                    s->features.size(2) == h8 && s->features.size(3) == w8,
+                "SfvoNetwork: expected ", name, " disparity [", b, ", 1, ", h8, ", ", w8, "] and features [", b, ", C, ",
+                h8, ", ", w8, "], got ", s->disparity.defined() ? s->disparity.sizes() : c10::IntArrayRef{}, " and ",
+                s->features.defined() ? s->features.sizes() : c10::IntArrayRef{});
+  }
   const auto options = in.left_t.options();
   const auto intrinsics = in.intrinsics.to(options.dtype());
   const auto baseline = in.baseline_m.to(options.dtype());
 
-  // Stereo on both frames in one batch: [t; t+1].
-  unimatch::MatchRequest stereo_request;
-  stereo_request.full_resolution = false;
-  stereo_request.task = unimatch::Task::kStereo;
-  const auto stereo_out = stereo_model()->forward(unimatch::normalize_imagenet(torch::cat({in.left_t, in.left_t1}, 0)),
-                                                  unimatch::normalize_imagenet(torch::cat({in.right_t, in.right_t1}, 0)),
-                                                  stereo_request);
   // Forward and backward flow in one pass: [fw; bw].
   unimatch::MatchRequest flow_request;
   flow_request.full_resolution = false;
@@ -126,8 +153,8 @@ SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
   compat::CudaAutocastPause full_precision;
   const auto fp32 = [&](const torch::Tensor& t) { return t.to(options.dtype()); };
   SfvoOutput out;
-  out.disparity_t = fp32(stereo_out.propagated.narrow(0, 0, b));   // [B, 1, h, w]
-  out.disparity_t1 = fp32(stereo_out.propagated.narrow(0, b, b));  // [B, 1, h, w]
+  out.disparity_t = fp32(stereo_t.disparity);    // [B, 1, h, w]
+  out.disparity_t1 = fp32(stereo_t1.disparity);  // [B, 1, h, w]
   out.flow_forward = fp32(flow_out.propagated.narrow(0, 0, b));    // [B, 2, h, w]
   out.flow_backward = fp32(flow_out.propagated.narrow(0, b, b));   // [B, 2, h, w]
   out.intrinsics = eighth_intrinsics(intrinsics, options_.flow.upsample_factor);
@@ -136,8 +163,8 @@ SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
   const int64_t h = out.disparity_t.size(2), w = out.disparity_t.size(3);
 
   FrameEvidence frame_t, frame_t1;
-  frame_t.stereo_features = fp32(stereo_out.feature0.narrow(0, 0, b));
-  frame_t1.stereo_features = fp32(stereo_out.feature0.narrow(0, b, b));
+  frame_t.stereo_features = fp32(stereo_t.features);
+  frame_t1.stereo_features = fp32(stereo_t1.features);
   frame_t.flow_features = fp32(flow_out.feature0);
   frame_t1.flow_features = fp32(flow_out.feature1);
   frame_t.flow = out.flow_forward;

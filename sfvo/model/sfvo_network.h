@@ -51,6 +51,14 @@ struct SfvoInputs {
   bool solve = true;
 };
 
+/// UniMatch stereo of one frame: the left view's disparity and its stereo transformer features.
+/// A sequence runner computes it once per frame and reuses frame t+1's for the next pair.
+/// Shapes: disparity [B, 1, h, w] (1/8 pixels), features [B, C, h, w].
+struct StereoMatch {
+  torch::Tensor disparity;
+  torch::Tensor features;
+};
+
 /// Everything one forward pass computes, at the 1/8 resolution (h, w) = (H/8, W/8).
 struct SfvoOutput {
   torch::Tensor disparity_t, disparity_t1;  ///< [B, 1, h, w], 1/8 pixels (left view)
@@ -72,6 +80,14 @@ class SfvoNetworkImpl : public torch::nn::Module {
 
   /// Throws c10::Error naming the input on a shape, dtype or device mismatch.
   SfvoOutput forward(const SfvoInputs& inputs);
+
+  /// Stereo of one frame. Shapes: left, right [B, 3, H, W] in [0, 255].
+  StereoMatch match_stereo(const torch::Tensor& left, const torch::Tensor& right);
+
+  /// forward() with both frames' stereo given (frame by frame over a sequence each frame's
+  /// stereo runs once, not twice); inputs.right_t and right_t1 are not used and may be undefined.
+  /// Same result as forward() for the match_stereo() of the same images.
+  SfvoOutput forward_with_stereo(const SfvoInputs& inputs, const StereoMatch& stereo_t, const StereoMatch& stereo_t1);
 
   const SfvoNetworkOptions& options() const { return options_; }
   unimatch::UniMatch& stereo_model() { return options_.share_unimatch ? flow : stereo; }

@@ -60,6 +60,9 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
   model.solver_iterations = attribute(m, path, "solver_iterations", &c10::IValue::isInt, "int").toInt();
   model.min_disparity = attribute(m, path, "min_disparity", &c10::IValue::isDouble, "float").toDouble();
   model.config_json = attribute(m, path, "sfvo_config", &c10::IValue::isString, "str").toStringRef();
+  for (const char* method : {"stereo", "pair"}) {
+    if (!m.find_method(method)) throw_input_error(path, 0, std::string("the model method ") + method, "none (an older export)");
+  }
   model.device = attribute(m, path, "device", &c10::IValue::isString, "str").toStringRef();
   const std::string wanted = device.is_cuda() ? "cuda" : "cpu";
   if (model.device != wanted) {
@@ -79,16 +82,28 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
   return model;
 }
 
-NetworkFunction torchscript_network(SfvoModelFile model) {
-  auto shared = std::make_shared<SfvoModelFile>(std::move(model));
-  return [shared](const NetworkInputs& in) {
+namespace {
+
+class TorchScriptNetwork final : public CorrespondenceNetwork {
+ public:
+  explicit TorchScriptNetwork(SfvoModelFile model) : model_(std::move(model)) {}
+
+  StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) override {
+    const auto out = model_.module.get_method("stereo")({left, right});
+    TORCH_CHECK(out.isTuple() && out.toTupleRef().elements().size() == 2, "SFVO model: expected a pair from stereo, got ",
+                out.tagKind());
+    const auto& e = out.toTupleRef().elements();
+    return {e[0].toTensor(), e[1].toTensor()};
+  }
+
+  NetworkFields pair(const NetworkInputs& in, const StereoState& t, const StereoState& t1) override {
     const auto options = in.left_t.options();
     const auto R_init = in.R_init.defined() ? in.R_init.to(options) : torch::eye(3, options).unsqueeze(0);
     const auto t_init = in.t_init.defined() ? in.t_init.to(options) : torch::zeros({1, 3}, options);
-    const auto output = shared->module.forward({in.left_t, in.right_t, in.left_t1, in.right_t1, in.intrinsics,
-                                                in.baseline_m, R_init, t_init});
+    const auto output = model_.module.get_method("pair")({in.left_t, in.left_t1, t.disparity, t.features, t1.disparity,
+                                                          t1.features, in.intrinsics, in.baseline_m, R_init, t_init});
     TORCH_CHECK(output.isTuple() && output.toTupleRef().elements().size() == 12,
-                "SFVO model: expected a 12-tuple from forward, got ", output.tagKind());
+                "SFVO model: expected a 12-tuple from pair, got ", output.tagKind());
     const auto& e = output.toTupleRef().elements();
     NetworkFields f;
     f.R_next_cur = e[0].toTensor();
@@ -101,12 +116,21 @@ NetworkFunction torchscript_network(SfvoModelFile model) {
     f.intrinsics = e[7].toTensor();
     f.rotation_forward = e[8].toTensor();
     f.rotation_backward = e[10].toTensor();
-    if (shared->solver_mode == PnpMode::kDecoupled) {
+    if (model_.solver_mode == PnpMode::kDecoupled) {
       f.translation_forward = e[9].toTensor();
       f.translation_backward = e[11].toTensor();
     }
     return f;
-  };
+  }
+
+ private:
+  SfvoModelFile model_;
+};
+
+}  // namespace
+
+std::shared_ptr<CorrespondenceNetwork> torchscript_network(SfvoModelFile model) {
+  return std::make_shared<TorchScriptNetwork>(std::move(model));
 }
 
 }  // namespace sfvo::pipeline

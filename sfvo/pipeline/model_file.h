@@ -37,8 +37,8 @@ struct SfvoModelFile {
 /// when the model was exported for another device type.
 SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device);
 
-/// The model as the odometry's network: runs its forward (correspondences, confidence and the PnP
-/// warm-started from the odometry's previous motion) and returns the fields and the pose.
-NetworkFunction torchscript_network(SfvoModelFile model);
+/// The model as the odometry's network: its `stereo` method per frame, its `pair` method per frame
+/// pair (correspondences, confidence and the PnP warm-started from the odometry's previous motion).
+std::shared_ptr<CorrespondenceNetwork> torchscript_network(SfvoModelFile model);
 
 }  // namespace sfvo::pipeline

@@ -43,7 +43,8 @@ std::pair<int, int> network_input_size(int width, int height, const NetworkCorre
   return {w, h};
 }
 
-NetworkCorrespondences::NetworkCorrespondences(NetworkFunction network, const NetworkCorrespondencesOptions& options)
+NetworkCorrespondences::NetworkCorrespondences(std::shared_ptr<CorrespondenceNetwork> network,
+                                               const NetworkCorrespondencesOptions& options)
     : network_(std::move(network)), options_(options) {
   options_.validate();
   if (!network_) throw std::invalid_argument("model correspondences: expected a network, got none");
@@ -81,9 +82,16 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
   NetworkFields fields;
   {
     torch::NoGradGuard no_grad;
-    fields = network_(inputs);
+    const bool reuse = cached_.disparity.defined() && cached_index_ == i;
+    const StereoState stereo_t = reuse ? cached_ : network_->stereo(inputs.left_t, inputs.right_t);
+    const StereoState stereo_t1 = network_->stereo(inputs.left_t1, inputs.right_t1);
+    timings.emplace_back("stereo", watch.elapsed_s());
+    watch.restart();
+    fields = network_->pair(inputs, stereo_t, stereo_t1);
+    cached_ = stereo_t1;
+    cached_index_ = i + 1;
   }
-  timings.emplace_back("network", watch.elapsed_s());
+  timings.emplace_back("pair", watch.elapsed_s());
 
   watch.restart();
   const auto cpu = [](const torch::Tensor& t) { return t.defined() ? t.to(torch::kCPU, torch::kFloat64) : t; };

@@ -2,7 +2,7 @@
 
 #include <torch/torch.h>
 
-#include <functional>
+#include <memory>
 #include <optional>
 
 #include "sfvo/pipeline/correspondence_source.h"
@@ -29,9 +29,22 @@ struct NetworkInputs {
   torch::Tensor R_init, t_init;
 };
 
-/// Runs a model: the in-process SfvoNetwork while training validates (sfvo/experiment), or an
-/// exported TorchScript model in sfvo_infer, which links no network code.
-using NetworkFunction = std::function<NetworkFields(const NetworkInputs&)>;
+/// One frame's stereo result, opaque to the pipeline: kept from frame t+1 of a pair and reused as
+/// frame t of the next, so that each frame is stereo-matched once.
+struct StereoState {
+  torch::Tensor disparity, features;
+};
+
+/// A model as the odometry runs it: the in-process SfvoNetwork while training validates
+/// (sfvo/experiment), or an exported TorchScript model in sfvo_infer, which links no network code.
+class CorrespondenceNetwork {
+ public:
+  virtual ~CorrespondenceNetwork() = default;
+  /// Shapes: left, right [1, 3, H, W] (as NetworkInputs).
+  virtual StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) = 0;
+  /// The fields of a pair from both frames' stereo; inputs.right_* are not used.
+  virtual NetworkFields pair(const NetworkInputs& inputs, const StereoState& t, const StereoState& t1) = 0;
+};
 
 struct NetworkCorrespondencesOptions {
   /// The network's input size; 0 rounds the sequence's size down to a multiple of `size_divisor`
@@ -51,14 +64,16 @@ struct NetworkCorrespondencesOptions {
 /// as they are, without its depth split).
 class NetworkCorrespondences final : public CorrespondenceSource {
  public:
-  NetworkCorrespondences(NetworkFunction network, const NetworkCorrespondencesOptions& options);
+  NetworkCorrespondences(std::shared_ptr<CorrespondenceNetwork> network, const NetworkCorrespondencesOptions& options);
   std::string name() const override { return "model"; }
   FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override;
   void set_warm_start(const Eigen::Isometry3d& T_next_cur) override { warm_start_ = T_next_cur; }
 
  private:
-  NetworkFunction network_;
+  std::shared_ptr<CorrespondenceNetwork> network_;
   NetworkCorrespondencesOptions options_;
+  size_t cached_index_ = 0;
+  StereoState cached_;  ///< stereo of frame cached_index_ (the last pair's t+1)
   Eigen::Isometry3d warm_start_ = Eigen::Isometry3d::Identity();
 };
 

@@ -139,12 +139,13 @@ TEST_CASE("the inference loader reads an export's attributes and refuses another
   CHECK(model.device == "cpu");
   CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(path, torch::Device(torch::kCUDA, 0)),
                     Catch::Contains(path) && Catch::Contains("exported for cpu"));
-  // The odometry's network function returns the model's own pose and no translation maps.
+  // The odometry's network (stereo per frame, then the pair) returns the model's own pose and no
+  // translation maps.
   auto network = sfvo::pipeline::torchscript_network(model);
   const auto c = scene_case(34);
   sfvo::pipeline::NetworkInputs in{c.inputs.left_t, c.inputs.right_t, c.inputs.left_t1, c.inputs.right_t1,
                                    c.inputs.intrinsics, c.inputs.baseline_m, c.inputs.R_init, c.inputs.t_init};
-  const auto fields = network(in);
+  const auto fields = network->pair(in, network->stereo(in.left_t, in.right_t), network->stereo(in.left_t1, in.right_t1));
   CHECK(fields.R_next_cur.sizes() == torch::IntArrayRef({1, 3, 3}));
   CHECK_FALSE(fields.translation_forward.defined());
   torch::NoGradGuard no_grad;

@@ -177,3 +177,22 @@ TEST_CASE("inputs of the wrong shape are rejected naming the input", "[model][sf
   bad.right_t = bad.left_t1 = bad.right_t1 = bad.left_t;
   CHECK_THROWS_WITH(net->forward(bad), Catch::Contains("multiples of 16"));
 }
+
+TEST_CASE("reusing each frame's stereo gives the poses of the full forward pass", "[model][sfvo]") {
+  torch::manual_seed(5);
+  SfvoNetwork net(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  net->eval();
+  torch::NoGradGuard no_grad;
+  auto scene = sfvo::test::plane_scene(64, 128, 6.0, 0.4, 8);
+  const auto full = net->forward(scene.inputs);
+  const auto t = net->match_stereo(scene.inputs.left_t, scene.inputs.right_t);
+  const auto t1 = net->match_stereo(scene.inputs.left_t1, scene.inputs.right_t1);
+  auto without_right = scene.inputs;
+  without_right.right_t = without_right.right_t1 = torch::Tensor();
+  const auto reused = net->forward_with_stereo(without_right, t, t1);
+  CHECK(sfvo::test::max_abs_diff(reused.disparity_t1, full.disparity_t1) < 1e-4);
+  CHECK(sfvo::test::max_abs_diff(reused.pose.R_next_cur, full.pose.R_next_cur) < 1e-5);
+  CHECK(sfvo::test::max_abs_diff(reused.pose.t_next_cur, full.pose.t_next_cur) < 1e-5);
+  CHECK_THROWS_WITH(net->forward_with_stereo(without_right, t, {t1.disparity.narrow(3, 0, 8), t1.features}),
+                    Catch::Contains("stereo_t1"));
+}
