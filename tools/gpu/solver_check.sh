@@ -17,21 +17,30 @@ cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release -DSFVO_WITHOUT_OPENC
 # SFVO_GPU_LEAN=1 builds only what the [cuda] tests and the benchmarks need (a short device lease).
 targets=()
 [ -n "${SFVO_GPU_LEAN:-}" ] && targets=(--target sfvo_bench test_solver test_model test_loss)
+# SFVO_GPU_LEAN=2: the benchmark and the solver tests only, the headline figures only.
+[ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver)
 cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
 echo "build ok"
 if [ -z "${SFVO_GPU_LEAN:-}" ]; then
   ctest --test-dir build-gpu -j 8 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*" "$out/ctest.log" | head -20 || true
+elif [ "${SFVO_GPU_LEAN}" = 2 ]; then
+  ./build-gpu/tests/solver/test_solver 2>&1 | tail -2
 else
   ./build-gpu/tests/solver/test_solver 2>&1 | tail -2
   ./build-gpu/tests/model/test_model "[sfvo],[objective],[parity]" 2>&1 | tail -2
   ./build-gpu/tests/loss/test_loss 2>&1 | tail -2
 fi
-for t in solver model; do ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -2; done
+for t in solver model; do [ -x ./build-gpu/tests/$t/test_$t ] && ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -2; done
 # Each stage bounded, so one slow stage cannot cost the others' results.
 stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
 stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
+if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
+  stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
+  stage bench_train 90 ./build-gpu/tools/bench/sfvo_bench train --tf32 --sizes 320x640 --batches 4 --iters 3 --warmup 1
+  exit 0
+fi
 stage bench_sfvo 90 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --precisions fp32,bf16
 stage bench_train 150 ./build-gpu/tools/bench/sfvo_bench train --tf32 --iters 5 --warmup 2
 stage bench_match_tf32 60 ./build-gpu/tools/bench/sfvo_bench match --devices cuda --tf32
