@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   cxxopts::Options cli("sfvo_export", "Exports an SFVO checkpoint as a TorchScript model of a fixed input size");
   cli.add_options()
       ("checkpoint", "training checkpoint (runs/NAME/checkpoint.pt)", cxxopts::value<std::string>())
+      ("untrained", "instead of --checkpoint: the freshly initialised network of this experiment config "
+                    "(seeded by training.seed; the floor of a results table)", cxxopts::value<std::string>())
       ("out", "TorchScript file to write", cxxopts::value<std::string>())
       ("height", "input height (0: the checkpoint's data.samples.height)", cxxopts::value<int64_t>()->default_value("0"))
       ("width", "input width (0: the checkpoint's data.samples.width)", cxxopts::value<int64_t>()->default_value("0"))
@@ -25,13 +27,14 @@ int main(int argc, char** argv) {
       std::cout << cli.help() << "\n";
       return 0;
     }
-    if (!args.count("checkpoint") || !args.count("out")) {
-      throw sfvo::InputError("usage: expected --checkpoint CKPT --out model.pt, got " +
-                             std::string(args.count("checkpoint") ? "no --out" : "no --checkpoint") + " (see --help)");
+    if (args.count("checkpoint") + args.count("untrained") != 1 || !args.count("out")) {
+      throw sfvo::InputError("usage: expected --checkpoint CKPT (or --untrained CONFIG) --out model.pt (see --help)");
     }
-    const auto checkpoint = args["checkpoint"].as<std::string>();
+    const auto checkpoint = args.count("checkpoint") ? args["checkpoint"].as<std::string>() : args["untrained"].as<std::string>();
     sfvo::deploy::ExportOptions options;
-    auto network = sfvo::deploy::network_from_checkpoint(checkpoint, &options.config_json, args["iterations"].as<int>());
+    auto network = args.count("checkpoint")
+                       ? sfvo::deploy::network_from_checkpoint(checkpoint, &options.config_json, args["iterations"].as<int>())
+                       : sfvo::deploy::untrained_network(checkpoint, &options.config_json, args["iterations"].as<int>());
     const auto sizes = sfvo::deploy::trained_input_size(options.config_json);
     options.height = args["height"].as<int64_t>() > 0 ? args["height"].as<int64_t>() : sizes.first;
     options.width = args["width"].as<int64_t>() > 0 ? args["width"].as<int64_t>() : sizes.second;

@@ -151,6 +151,15 @@ model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string*
   return network;
 }
 
+model::SfvoNetwork untrained_network(const std::string& config_path, std::string* config_json, int solver_iterations) {
+  auto config = config::load_experiment_config(config_path);
+  if (solver_iterations > 0) config.solver.iterations = solver_iterations;
+  torch::manual_seed(static_cast<uint64_t>(config.training.seed));
+  model::SfvoNetwork network(config.model, config.solver);
+  if (config_json != nullptr) *config_json = config::to_json(config).dump(2);
+  return network;
+}
+
 std::pair<int64_t, int64_t> trained_input_size(const std::string& config_json) {
   const auto config = config::parse_experiment_config(config::Json::parse(config_json, nullptr, false), "config/resolved");
   return {config.data.samples.height, config.data.samples.width};

@@ -51,6 +51,12 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
 model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string* config_json = nullptr,
                                            int solver_iterations = 0);
 
+/// The freshly initialised network of an experiment config file (torch seeded with training.seed),
+/// as network_from_checkpoint returns a trained one: the untrained floor of a comparison.
+/// Throws InputError naming the file.
+model::SfvoNetwork untrained_network(const std::string& config_path, std::string* config_json = nullptr,
+                                     int solver_iterations = 0);
+
 /// (height, width) of the training samples in a resolved config (data.samples; 0 where the run kept
 /// the sequences' size). Throws InputError for text that is not a config.
 std::pair<int64_t, int64_t> trained_input_size(const std::string& config_json);
