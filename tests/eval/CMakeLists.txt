@@ -18,3 +18,7 @@ if(TARGET sfvo_eval)
 else()
   target_compile_definitions(test_eval PRIVATE SFVO_EVAL_BINARY="")
 endif()
+if(EXISTS /usr/bin/python3)
+  add_test(NAME results_table_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/results_table_cli.sh /usr/bin/python3
+           ${PROJECT_SOURCE_DIR}/tools/results/results_table.py)
+endif()
