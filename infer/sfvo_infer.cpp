@@ -9,6 +9,7 @@
 #include <iostream>
 #include <optional>
 
+#include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/pipeline/classic_correspondences.h"
@@ -79,7 +80,7 @@ int main(int argc, char** argv) {
        cxxopts::value<std::string>()->default_value(""))
       ("no-progress", "no progress bar")
       ("h,help", "show this help");
-  try {
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_infer", [&]() -> int {
     const auto args = cli.parse(argc, argv);
     if (args.count("help")) {
       std::cout << cli.help() << "\n";
@@ -132,17 +133,5 @@ int main(int argc, char** argv) {
     std::printf("sfvo_infer: %s: %s -> %s\n", sequence->name().c_str(), sfvo::pipeline::to_string(summary).c_str(),
                 run.trajectory_path.c_str());
     return summary.interrupted ? 130 : 0;
-  } catch (const cxxopts::exceptions::exception& e) {
-    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
-    return 2;
-  } catch (const sfvo::InputError& e) {
-    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sfvo_infer: %s\n", e.what());
-    return 1;
-  }
+  });
 }

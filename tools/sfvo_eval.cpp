@@ -8,6 +8,7 @@
 #include <iostream>
 #include <string>
 
+#include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/eval/evaluation.h"
 #include "sfvo/eval/plot.h"
@@ -40,7 +41,7 @@ int main(int argc, char** argv) {
       ("json", "write the metrics as JSON to this file", cxxopts::value<std::string>())
       ("plot", "write a PNG plot (top view and ATE over the trajectory) to this file", cxxopts::value<std::string>())
       ("h,help", "print this help");
-  try {
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_eval", [&]() -> int {
     const cxxopts::ParseResult args = options.parse(argc, argv);
     if (args.count("help")) {
       std::cout << options.help() << std::endl;
@@ -79,14 +80,5 @@ int main(int argc, char** argv) {
       sfvo::eval::write_evaluation_plot(args["plot"].as<std::string>(), result, plot);
     }
     return 0;
-  } catch (const sfvo::InputError& error) {
-    std::fprintf(stderr, "sfvo_eval: %s\n", error.what());
-    return 2;
-  } catch (const cxxopts::exceptions::exception& error) {
-    std::fprintf(stderr, "sfvo_eval: %s (see --help)\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "sfvo_eval: %s\n", error.what());
-    return 1;
-  }
+  });
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/deploy/export.h"
 
@@ -21,7 +22,7 @@ int main(int argc, char** argv) {
        cxxopts::value<int>()->default_value("0"))
       ("device", "cpu or cuda: where the traced model's tensors live", cxxopts::value<std::string>()->default_value("cpu"))
       ("h,help", "this help");
-  try {
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_export", [&]() -> int {
     const auto args = cli.parse(argc, argv);
     if (args.count("help")) {
       std::cout << cli.help() << "\n";
@@ -46,17 +47,5 @@ int main(int argc, char** argv) {
     std::printf("sfvo_export: %s -> %s (%ldx%ld, %s)\n", checkpoint.c_str(), args["out"].as<std::string>().c_str(),
                 static_cast<long>(options.width), static_cast<long>(options.height), device.c_str());
     return 0;
-  } catch (const cxxopts::exceptions::exception& e) {
-    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
-    return 2;
-  } catch (const sfvo::InputError& e) {
-    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sfvo_export: %s\n", e.what());
-    return 1;
-  }
+  });
 }

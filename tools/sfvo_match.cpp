@@ -5,6 +5,7 @@
 #include <exception>
 #include <string>
 
+#include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/model/unimatch/correspondence_io.h"
 #include "sfvo/model/unimatch/matcher.h"
@@ -75,16 +76,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_match", [&]() -> int {
     return run(argc, argv);
-  } catch (const sfvo::InputError& error) {
-    std::fprintf(stderr, "sfvo_match: %s\n", error.what());
-    return 2;
-  } catch (const cxxopts::exceptions::exception& error) {
-    std::fprintf(stderr, "sfvo_match: %s\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "sfvo_match: %s\n", error.what());
-    return 1;
-  }
+  });
 }

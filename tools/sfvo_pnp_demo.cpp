@@ -3,13 +3,15 @@
 // learned pipeline ships.
 #include <cxxopts.hpp>
 
+#include "sfvo/core/cli_main.h"
+
 #include <cstdio>
 #include <exception>
 
 #include "sfvo/solver/synthetic_problem.h"
 
 int main(int argc, char** argv) {
-  try {
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_pnp_demo", [&]() -> int {
     cxxopts::Options parser("sfvo_pnp_demo", "Solve generated stereo-VO pose problems with the SFVO PnP solver");
     parser.add_options()("problems", "number of problems", cxxopts::value<int>()->default_value("5"))(
         "points", "correspondences per direction", cxxopts::value<int>()->default_value("4800"))(
@@ -41,11 +43,5 @@ int main(int argc, char** argv) {
                   solution.valid[b].item<bool>() ? "" : "  (invalid)");
     }
     return 0;
-  } catch (const cxxopts::exceptions::exception& error) {
-    std::fprintf(stderr, "sfvo_pnp_demo: %s\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "sfvo_pnp_demo: %s\n", error.what());
-    return 1;
-  }
+  });
 }

@@ -1,4 +1,5 @@
 // sfvo_synth: renders a synthetic stereo sequence with exact ground truth in the KITTI or EuRoC layout.
+#include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/synthetic/synth_options.h"
 
@@ -25,7 +26,7 @@ int main(int argc, char** argv) {
       ("no-antialias", "skip silhouette anti-aliasing")
       ("no-gray", "KITTI: skip the gray cameras image_0/image_1")
       ("h,help", "show this help");
-  try {
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_synth", [&]() -> int {
     const auto args = cli.parse(argc, argv);
     if (args.count("help")) {
       std::cout << cli.help() << "\n";
@@ -49,17 +50,5 @@ int main(int argc, char** argv) {
     std::printf("sfvo_synth: %zu frames (%d photo textures) in %.1f s -> %s\n", result.times_s.size(),
                 result.photo_textures, result.seconds, result.sequence_dir.c_str());
     return 0;
-  } catch (const cxxopts::exceptions::exception& e) {
-    std::fprintf(stderr, "sfvo_synth: %s\n", e.what());
-    return 2;
-  } catch (const sfvo::InputError& e) {
-    std::fprintf(stderr, "sfvo_synth: %s\n", e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "sfvo_synth: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sfvo_synth: %s\n", e.what());
-    return 1;
-  }
+  });
 }

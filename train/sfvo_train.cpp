@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "sfvo/config/experiment_config.h"
+#include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/experiment/train_experiment.h"
 
@@ -18,7 +19,7 @@ int main(int argc, char** argv) {
       ("set", "override a key, e.g. --set training.lr=5e-5 (repeatable)", cxxopts::value<std::vector<std::string>>())
       ("print-config", "print the resolved config and exit")
       ("h,help", "this help");
-  try {
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_train", [&]() -> int {
     const auto args = cli.parse(argc, argv);
     if (args.count("help")) {
       std::cout << cli.help() << "\n";
@@ -39,17 +40,5 @@ int main(int argc, char** argv) {
       case sfvo::training::TrainStatus::kAborted: return 1;
     }
     return 1;
-  } catch (const cxxopts::exceptions::exception& e) {
-    std::fprintf(stderr, "sfvo_train: %s\n", e.what());
-    return 2;
-  } catch (const sfvo::InputError& e) {
-    std::fprintf(stderr, "sfvo_train: %s\n", e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "sfvo_train: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sfvo_train: %s\n", e.what());
-    return 1;
-  }
+  });
 }
