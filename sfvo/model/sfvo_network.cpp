@@ -65,13 +65,15 @@ std::vector<std::string> SfvoNetworkImpl::unimatch_prefixes() const {
 
 namespace {
 
-void check_inputs(const SfvoInputs& in, int64_t divisor) {
+// `with_right`: forward() needs the right images; forward_with_stereo() has their stereo already.
+void check_inputs(const SfvoInputs& in, int64_t divisor, bool with_right) {
   const auto& ref = in.left_t;
   TORCH_CHECK(ref.defined() && ref.dim() == 4 && ref.size(1) == 3, "SfvoNetwork: expected left_t [B, 3, H, W], got ",
               ref.defined() ? ref.sizes() : c10::IntArrayRef{});
   TORCH_CHECK(ref.is_floating_point(), "SfvoNetwork: expected floating-point images, got ", ref.scalar_type());
   for (const auto& [name, t] : {std::pair{"right_t", in.right_t}, std::pair{"left_t1", in.left_t1},
                                 std::pair{"right_t1", in.right_t1}}) {
+    if (!with_right && std::string(name).rfind("right", 0) == 0) continue;
     TORCH_CHECK(t.defined() && t.sizes() == ref.sizes() && t.scalar_type() == ref.scalar_type() &&
                     t.device() == ref.device(),
                 "SfvoNetwork: expected ", name, " like left_t ", ref.sizes(), " ", ref.scalar_type(), " on ",
@@ -112,7 +114,7 @@ StereoMatch SfvoNetworkImpl::match_stereo(const torch::Tensor& left, const torch
 }
 
 SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
-  check_inputs(in, options_.size_divisor());
+  check_inputs(in, options_.size_divisor(), /*with_right=*/true);
   const int64_t b = in.left_t.size(0);
   // Stereo on both frames in one batch: [t; t+1].
   const auto both = match_stereo(torch::cat({in.left_t, in.left_t1}, 0), torch::cat({in.right_t, in.right_t1}, 0));
@@ -122,10 +124,7 @@ SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
 
 SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const StereoMatch& stereo_t,
                                                 const StereoMatch& stereo_t1) {
-  auto checked = in;  // the right images are not needed here; stand-ins satisfy the shared checks
-  if (!checked.right_t.defined()) checked.right_t = in.left_t;
-  if (!checked.right_t1.defined()) checked.right_t1 = in.left_t1;
-  check_inputs(checked, options_.size_divisor());
+  check_inputs(in, options_.size_divisor(), /*with_right=*/false);
   const int64_t b = in.left_t.size(0);
   const int64_t h8 = in.left_t.size(2) / options_.flow.upsample_factor, w8 = in.left_t.size(3) / options_.flow.upsample_factor;
   for (const auto& [name, s] : {std::pair{"stereo_t", &stereo_t}, std::pair{"stereo_t1", &stereo_t1}}) {
