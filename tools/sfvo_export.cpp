@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
       ("iterations", "solver iterations K of the exported model (0: the training config's)",
        cxxopts::value<int>()->default_value("0"))
       ("device", "cpu or cuda: where the traced model's tensors live", cxxopts::value<std::string>()->default_value("cpu"))
+      ("weights", "fp32 or fp16: how the weights are stored (fp16 halves the file; the model computes in fp32 either way)",
+       cxxopts::value<std::string>()->default_value("fp32"))
       ("h,help", "this help");
   return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_export", [&]() -> int {
     const auto args = cli.parse(argc, argv);
@@ -41,11 +43,14 @@ int main(int argc, char** argv) {
     options.width = args["width"].as<int64_t>() > 0 ? args["width"].as<int64_t>() : sizes.second;
     const std::string device = args["device"].as<std::string>();
     if (device != "cpu" && device != "cuda") throw sfvo::InputError("--device: expected cpu or cuda, got '" + device + "'");
+    const std::string weights = args["weights"].as<std::string>();
+    if (weights != "fp32" && weights != "fp16") throw sfvo::InputError("--weights: expected fp32 or fp16, got '" + weights + "'");
+    options.half_weights = weights == "fp16";
     network->to(torch::Device(device));
     auto module = sfvo::deploy::export_network(network, options);
     sfvo::deploy::save_module(module, args["out"].as<std::string>());
-    std::printf("sfvo_export: %s -> %s (%ldx%ld, %s)\n", checkpoint.c_str(), args["out"].as<std::string>().c_str(),
-                static_cast<long>(options.width), static_cast<long>(options.height), device.c_str());
+    std::printf("sfvo_export: %s -> %s (%ldx%ld, %s, %s weights)\n", checkpoint.c_str(), args["out"].as<std::string>().c_str(),
+                static_cast<long>(options.width), static_cast<long>(options.height), device.c_str(), weights.c_str());
     return 0;
   });
 }

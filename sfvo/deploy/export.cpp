@@ -1,9 +1,11 @@
 #include "sfvo/deploy/export.h"
 
 #include <torch/csrc/jit/frontend/tracer.h>
+#include <torch/csrc/jit/ir/ir.h>
 
 #include <algorithm>
 #include <functional>
+#include <unordered_set>
 #include <stdexcept>
 
 #include "sfvo/config/experiment_config.h"
@@ -44,6 +46,30 @@ void add_traced_method(torch::jit::Module& module, const std::string& name, torc
                    .first;
   const auto qualified = c10::QualifiedName(*module.type()->name(), name);
   module.type()->addMethod(module._ivalue()->compilation_unit()->create_function(qualified, state->graph));
+}
+
+// Replaces each fp32 tensor attribute by its fp16 rounding and puts a cast back to fp32 after every
+// read of it in every method, so the graphs compute exactly what they did with the rounded weights.
+void store_weights_as_half(torch::jit::Module& module) {
+  std::unordered_set<std::string> halved;
+  for (const auto& slot : module.named_attributes(/*recurse=*/false)) {
+    if (!slot.value.isTensor() || slot.value.toTensor().scalar_type() != torch::kFloat) continue;
+    module._ivalue()->setAttr(slot.name, slot.value.toTensor().detach().to(torch::kHalf));
+    halved.insert(slot.name);
+  }
+  for (const auto& method : module.get_methods()) {
+    const auto graph = method.graph();
+    std::vector<torch::jit::Node*> reads;
+    for (auto* node : graph->nodes()) {
+      if (node->kind() == c10::prim::GetAttr && halved.count(node->s(c10::attr::name))) reads.push_back(node);
+    }
+    for (auto* read : reads) {
+      torch::jit::WithInsertPoint after_read(read->next());
+      auto* as_float = graph->insert(
+          c10::aten::to, {torch::jit::NamedValue(read->output()), torch::jit::NamedValue(c10::IValue(c10::ScalarType::Float))});
+      read->output()->replaceAllUsesAfterNodeWith(as_float->node(), as_float);
+    }
+  }
 }
 
 }  // namespace
@@ -128,6 +154,9 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
         return pose_tuple(network->forward_with_stereo(in, {s[2].toTensor(), s[3].toTensor()},
                                                        {s[4].toTensor(), s[5].toTensor()}));
       });
+  module.register_attribute("weights_dtype", c10::StringType::get(),
+                            std::string(options.half_weights ? "float16" : "float32"));
+  if (options.half_weights) store_weights_as_half(module);
   return module;
 }
 

@@ -20,6 +20,8 @@ struct ExportOptions {
   int64_t width = 0;
   /// The resolved experiment config (JSON text), stored as attribute `sfvo_config`.
   std::string config_json;
+  /// Store the float weights as fp16 (half the file); the model still computes in fp32.
+  bool half_weights = false;
   /// Throws std::invalid_argument naming the field.
   void validate(int64_t size_divisor) const;
 };
@@ -41,7 +43,10 @@ struct ExportOptions {
 /// R_init, t_init) -> the tuple of forward; pair of the stereo outputs equals forward.
 /// Attributes: sfvo_format_version, input_height, input_width, size_divisor, solver_mode
 /// ("decoupled" | "coupled"), solver_iterations, min_disparity, sfvo_config, device ("cpu" |
-/// "cuda": the trace fixes the device of the tensors it creates, so export where it will run).
+/// "cuda": the trace fixes the device of the tensors it creates, so export where it will run),
+/// weights_dtype ("float32" | "float16"). With half_weights every method reads each weight through
+/// a cast to fp32, so any TorchScript loader runs the file as it is; load_sfvo_model casts the
+/// weights back once, which makes those casts free.
 /// The network is put in eval() mode and is left in it.
 torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptions& options);
 

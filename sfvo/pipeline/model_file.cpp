@@ -78,6 +78,21 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
                       std::to_string(model.input_width) + "x" + std::to_string(model.input_height) + " (divisor " +
                           std::to_string(model.size_divisor) + ")");
   }
+  // A float16 export reads its weights through casts to fp32; casting them back once here makes
+  // those casts no-ops.
+  const std::string weights = m.hasattr("weights_dtype")
+                                  ? attribute(m, path, "weights_dtype", &c10::IValue::isString, "str").toStringRef()
+                                  : std::string("float32");
+  if (weights != "float32" && weights != "float16") {
+    throw_input_error(path, 0, "weights_dtype float32 or float16", "'" + weights + "'");
+  }
+  if (weights == "float16") {
+    for (const auto& slot : model.module.named_attributes(/*recurse=*/false)) {
+      if (slot.value.isTensor() && slot.value.toTensor().scalar_type() == torch::kHalf) {
+        model.module._ivalue()->setAttr(slot.name, slot.value.toTensor().to(torch::kFloat));
+      }
+    }
+  }
   model.module.to(device);
   return model;
 }

@@ -51,10 +51,11 @@ Case scene_case(int64_t seed) {
   return c;
 }
 
-std::string export_to_file(sfvo::model::SfvoNetwork& net, const std::string& name) {
+std::string export_to_file(sfvo::model::SfvoNetwork& net, const std::string& name, bool half_weights = false) {
   sfvo::deploy::ExportOptions options;
   options.height = kH;
   options.width = kW;
+  options.half_weights = half_weights;
   options.config_json = "{\"note\": \"test\"}";
   auto module = sfvo::deploy::export_network(net, options);
   const std::string path = sfvo::test::make_temp_dir("sfvo_export") + "/" + name;
@@ -150,4 +151,45 @@ TEST_CASE("the inference loader reads an export's attributes and refuses another
   CHECK_FALSE(fields.translation_forward.defined());
   torch::NoGradGuard no_grad;
   CHECK(relative_error(fields.t_next_cur, net->forward(c.inputs).pose.t_next_cur) <= 1e-5);
+}
+
+TEST_CASE("an export with fp16 weights is half the size and computes what the rounded weights give",
+          "[deploy][export]") {
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  const std::string full = export_to_file(net, "fp32.pt");
+  const std::string half = export_to_file(net, "fp16.pt", /*half_weights=*/true);
+  const auto file_size = [](const std::string& path) {
+    return static_cast<double>(std::ifstream(path, std::ios::binary | std::ios::ate).tellg());
+  };
+  CHECK(file_size(half) < 0.56 * file_size(full));
+  auto loaded = torch::jit::load(half);
+  CHECK(loaded.attr("weights_dtype").toStringRef() == "float16");
+  for (const auto& p : loaded.named_parameters()) CHECK(p.value.scalar_type() == torch::kHalf);
+  // The reference: the C++ network with every weight rounded to fp16.
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : net->parameters()) p.copy_(p.to(torch::kHalf).to(torch::kFloat));
+  }
+  const auto c = scene_case(35);
+  torch::NoGradGuard no_grad;
+  const auto expected = net->forward(c.inputs);
+  const auto got = loaded.forward(c.stack).toTupleRef().elements();
+  CHECK(relative_error(got[1].toTensor(), expected.pose.t_next_cur) <= 1e-5);
+  CHECK(relative_error(got[5].toTensor(), expected.flow_forward) <= 1e-5);
+  CHECK(relative_error(got[9].toTensor(), expected.confidence.translation_forward) <= 1e-5);
+  // The inference loader turns the weights back into fp32 once; the pose is unchanged.
+  const auto model = sfvo::pipeline::load_sfvo_model(half, torch::kCPU);
+  for (const auto& p : model.module.named_parameters()) CHECK(p.value.scalar_type() == torch::kFloat);
+  auto module = model.module;
+  const auto reloaded = module.forward(c.stack).toTupleRef().elements();
+  CHECK(relative_error(reloaded[1].toTensor(), expected.pose.t_next_cur) <= 1e-5);
+#ifdef SFVO_PYTHON_TORCH
+  // Python loads the fp16 file as it is.
+  const std::string dir = sfvo::test::make_temp_dir("sfvo_export_py16");
+  const char* names[] = {"left_t", "right_t", "left_t1", "right_t1", "intrinsics", "baseline_m", "R_init", "t_init"};
+  for (size_t i = 0; i < 8; ++i) sfvo::write_npy(dir + "/" + names[i] + ".npy", c.stack[i].toTensor());
+  const std::string command = std::string(SFVO_PYTHON_TORCH) + " " + SFVO_RUN_EXPORTED_PY + " " + half + " " + dir;
+  REQUIRE(std::system(command.c_str()) == 0);
+  CHECK(relative_error(sfvo::read_npy(dir + "/py_t.npy"), expected.pose.t_next_cur) <= 1e-5);
+#endif
 }
