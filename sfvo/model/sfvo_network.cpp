@@ -110,6 +110,7 @@ StereoMatch SfvoNetworkImpl::match_stereo(const torch::Tensor& left, const torch
   request.full_resolution = false;
   request.task = unimatch::Task::kStereo;
   const auto out = stereo_model()->forward(unimatch::normalize_imagenet(left), unimatch::normalize_imagenet(right), request);
+  stage_done("stereo");
   return {out.propagated, out.feature0};
 }
 
@@ -146,6 +147,7 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   flow_request.bidirectional = true;
   flow_request.task = unimatch::Task::kFlow;
   const auto flow_out = flow->forward(in.left_t, in.left_t1, flow_request);
+  stage_done("flow");
 
   // Geometry, head and solver in float32 even under mixed precision: depth from small disparities,
   // bearings and the Wahba SVD lose too much in 16 bits (and CUDA has no half-precision SVD).
@@ -172,7 +174,9 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   frame_t1.disparity = out.disparity_t1;
   std::tie(frame_t.log_depth, frame_t.valid) = depth_fields(out.correspondences.forward, b, h, w);
   std::tie(frame_t1.log_depth, frame_t1.valid) = depth_fields(out.correspondences.backward, b, h, w);
+  stage_done("geometry");
   out.confidence = confidence->forward(frame_t, frame_t1);
+  stage_done("confidence");
 
   auto direction = [&](const DenseDirection& d, const torch::Tensor& w_rotation, const torch::Tensor& w_translation) {
     Correspondences c;
@@ -190,6 +194,7 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   problem.backward = direction(out.correspondences.backward, out.confidence.rotation_backward,
                                out.confidence.translation_backward);
   out.pose = solver_->forward(problem, in.R_init, in.t_init);
+  stage_done("pnp");
   return out;
 }
 

@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <functional>
+
 #include "sfvo/geometry/dense_correspondences.h"
 #include "sfvo/model/confidence_head.h"
 #include "sfvo/model/unimatch/unimatch.h"
@@ -89,6 +91,11 @@ class SfvoNetworkImpl : public torch::nn::Module {
   /// Same result as forward() for the match_stereo() of the same images.
   SfvoOutput forward_with_stereo(const SfvoInputs& inputs, const StereoMatch& stereo_t, const StereoMatch& stereo_t1);
 
+  /// Called with the name of each stage as it ends — "stereo" (match_stereo), then in
+  /// forward_with_stereo "flow", "geometry" (depth and correspondences), "confidence", "pnp" — when
+  /// set: the end-to-end benchmark's per-stage clock. Unset (the default) it costs nothing.
+  void set_stage_listener(std::function<void(const char* stage)> listener) { stage_listener_ = std::move(listener); }
+
   const SfvoNetworkOptions& options() const { return options_; }
   unimatch::UniMatch& stereo_model() { return options_.share_unimatch ? flow : stereo; }
   unimatch::UniMatch& flow_model() { return flow; }
@@ -102,6 +109,10 @@ class SfvoNetworkImpl : public torch::nn::Module {
   unimatch::UniMatch stereo{nullptr}, flow{nullptr};
   ConfidenceHead confidence{nullptr};
   PnpSolver solver_{nullptr};
+  std::function<void(const char*)> stage_listener_;
+  void stage_done(const char* stage) const {
+    if (stage_listener_) stage_listener_(stage);
+  }
 };
 TORCH_MODULE(SfvoNetwork);
 

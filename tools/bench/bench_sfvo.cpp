@@ -15,55 +15,10 @@
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/model/sfvo_network.h"
 #include "sfvo/model/sfvo_objective.h"
-#include "tools/bench/benchmarks.h"
+#include "tools/bench/network_bench_support.h"
 
 namespace sfvo::bench {
 namespace {
-
-torch::Device pick_device(const std::string& name) {
-  if (name == "cpu") return torch::kCPU;
-  if (name == "cuda" || name == "auto") {
-    if (torch::cuda::is_available()) return torch::Device(torch::kCUDA, 0);
-    if (name == "cuda") throw InputError("--device cuda: no CUDA device is visible");
-    return torch::kCPU;
-  }
-  throw InputError("expected --device cpu, cuda or auto, got '" + name + "'");
-}
-
-void configure(const torch::Device& device, bool tf32) {
-  if (!device.is_cuda()) return;
-  at::globalContext().setAllowTF32CuBLAS(tf32);
-  at::globalContext().setAllowTF32CuDNN(tf32);
-  at::globalContext().setBenchmarkCuDNN(true);
-}
-
-model::SfvoInputs make_inputs(int64_t batch, const Size& size, const torch::Device& device) {
-  torch::manual_seed(0);
-  model::SfvoInputs in;
-  in.left_t = random_texture(batch, size, device);
-  in.right_t = random_texture(batch, size, device);
-  in.left_t1 = random_texture(batch, size, device);
-  in.right_t1 = random_texture(batch, size, device);
-  const double f = 0.9 * static_cast<double>(size.width);
-  in.intrinsics = torch::tensor({f, f, (size.width - 1) / 2.0, (size.height - 1) / 2.0}, torch::kFloat32)
-                      .view({1, 4}).repeat({batch, 1}).to(device);
-  in.baseline_m = torch::full({batch}, 0.54f, torch::TensorOptions().device(device));
-  return in;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-// Runs `body` under the precision's autocast (none for fp32).
-template <class Body>
-void with_precision(const std::string& precision, Body&& body) {
-  if (precision == "fp32") return body();
-  if (precision != "bf16" && precision != "fp16") throw InputError("expected precisions fp32, bf16 or fp16, got '" + precision + "'");
-  compat::CudaAutocastGuard autocast(precision == "bf16" ? torch::kBFloat16 : torch::kHalf);
-  body();
-}
 
 cxxopts::Options common_options(const std::string& name, const std::string& what, const std::string& sizes,
                                 const std::string& batches) {

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
       {"match", sfvo::bench::run_match},
       {"train", sfvo::bench::run_train},
       {"sfvo", sfvo::bench::run_sfvo},
+      {"e2e", sfvo::bench::run_e2e},
 #ifdef SFVO_FULL_BUILD
       {"loader", sfvo::bench::run_loader},
 #endif

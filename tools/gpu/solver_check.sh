@@ -38,10 +38,12 @@ stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@
 stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
   stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
+  stage bench_e2e 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph
   stage bench_train 90 ./build-gpu/tools/bench/sfvo_bench train --tf32 --sizes 320x640 --batches 4 --iters 3 --warmup 1
   exit 0
 fi
 stage bench_sfvo 90 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --precisions fp32,bf16
+stage bench_e2e 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph
 stage bench_train 150 ./build-gpu/tools/bench/sfvo_bench train --tf32 --iters 5 --warmup 2
 stage bench_match_tf32 60 ./build-gpu/tools/bench/sfvo_bench match --devices cuda --tf32
 stage bench_match_fp32 40 ./build-gpu/tools/bench/sfvo_bench match --devices cuda --precisions fp32

@@ -1,0 +1,224 @@
+// sfvo_bench e2e: the steady-state cost per frame of SFVO over a sequence, as the odometry runs it:
+// each new frame's stereo once (frame t's is kept from the step before), the bidirectional flow,
+// the correspondences, the confidence head and the PnP warm-started from the previous motion.
+// Per precision it prints
+//   network   the C++ network, one synchronisation per frame: the latency a caller sees;
+//   stages    the same with a synchronisation after every stage (stereo, flow, geometry,
+//             confidence, pnp), so each stage's share shows; the rest of the frame is overhead;
+//   exported  the TorchScript model of sfvo_export through its stereo and pair methods (full build;
+//             fp32 only: the trace fixes its precision);
+//   graph     with --cuda-graph, one CUDA graph replay per frame of the whole step (CUDA LibTorch);
+// each with the peak GPU memory. Random weights and textures: the cost does not depend on them.
+#include <cxxopts.hpp>
+
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sfvo/core/timer.h"
+#include "tools/bench/cuda_graph_step.h"
+#include "tools/bench/network_bench_support.h"
+
+#ifdef SFVO_FULL_BUILD
+#include "sfvo/deploy/export.h"
+#endif
+
+namespace sfvo::bench {
+namespace {
+
+struct Frames {
+  std::vector<torch::Tensor> left, right;  // [1, 3, H, W] each
+  torch::Tensor intrinsics, baseline;
+  const torch::Tensor& l(int64_t k) const { return left[k % left.size()]; }
+  const torch::Tensor& r(int64_t k) const { return right[k % right.size()]; }
+};
+
+Frames make_frames(const Size& size, int64_t count, const torch::Device& device) {
+  Frames frames;
+  for (int64_t k = 0; k < count; ++k) {
+    const auto in = make_inputs(1, size, device);
+    frames.left.push_back(k % 2 ? in.left_t1 : in.left_t);
+    frames.right.push_back(k % 2 ? in.right_t1 : in.right_t);
+    frames.intrinsics = in.intrinsics;
+    frames.baseline = in.baseline_m;
+  }
+  return frames;
+}
+
+struct Measurement {
+  double ms_per_frame = 0.0;
+  double peak_mib = -1.0;
+  std::map<std::string, double> stage_ms;
+};
+
+// Runs `step(k)` for frames 1..warmup+iters and returns the median time of the timed ones.
+template <class Step>
+Measurement time_frames(const torch::Device& device, int warmup, int iters, Step&& step) {
+  std::vector<double> times;
+  reset_peak_memory(device);
+  for (int k = 1; k <= warmup + iters; ++k) {
+    Stopwatch watch(device);
+    step(k);
+    if (k > warmup) times.push_back(watch.elapsed_s() * 1e3);
+  }
+  return {median(times), peak_memory_mib(device), {}};
+}
+
+// The odometry's loop over the C++ network: stereo of the new frame, then the pair with the kept
+// stereo of the previous one, warm-started from the previous motion.
+class NetworkSequence {
+ public:
+  NetworkSequence(model::SfvoNetwork network, const Frames& frames) : network_(std::move(network)), frames_(frames) {
+    const auto options = frames.l(0).options();
+    R_ = torch::eye(3, options).unsqueeze(0);
+    t_ = torch::zeros({1, 3}, options);
+    kept_ = network_->match_stereo(frames.l(0), frames.r(0));
+  }
+
+  void step(int64_t k) {
+    const auto next = network_->match_stereo(frames_.l(k), frames_.r(k));
+    model::SfvoInputs in;
+    in.left_t = frames_.l(k - 1);
+    in.left_t1 = frames_.l(k);
+    in.intrinsics = frames_.intrinsics;
+    in.baseline_m = frames_.baseline;
+    in.R_init = R_;
+    in.t_init = t_;
+    const auto out = network_->forward_with_stereo(in, kept_, next);
+    R_ = out.pose.R_next_cur;
+    t_ = out.pose.t_next_cur;
+    kept_ = next;
+  }
+
+ private:
+  model::SfvoNetwork network_;
+  const Frames& frames_;
+  torch::Tensor R_, t_;
+  model::StereoMatch kept_;
+};
+
+void print_row(const char* what, const Size& size, const std::string& precision, const Measurement& m,
+               const torch::Device& device) {
+  std::printf("e2e %-9s %4ldx%-5ld %-4s %9.2f ms/frame %8.1f frames/s", what, static_cast<long>(size.height),
+              static_cast<long>(size.width), precision.c_str(), m.ms_per_frame, 1e3 / m.ms_per_frame);
+  if (device.is_cuda()) std::printf("  peak %8.1f MiB", m.peak_mib);
+  std::printf("\n");
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int run_e2e(int argc, char** argv) {
+  cxxopts::Options options("sfvo_bench e2e", "SFVO per-frame latency over a sequence, by stage");
+  options.add_options()
+      ("sizes", "HxW list (multiples of 32)", cxxopts::value<std::string>()->default_value("480x640"))
+      ("precisions", "fp32,bf16,fp16 (autocast: CUDA only)", cxxopts::value<std::string>()->default_value("fp32,bf16"))
+      ("device", "cpu, cuda or auto", cxxopts::value<std::string>()->default_value("auto"))
+      ("iterations", "solver iterations K (warm-started)", cxxopts::value<int>()->default_value("20"))
+      ("frames", "distinct frames the sequence cycles through", cxxopts::value<int64_t>()->default_value("6"))
+      ("warmup", "untimed frames", cxxopts::value<int>()->default_value("5"))
+      ("iters", "timed frames", cxxopts::value<int>()->default_value("30"))
+      ("tf32", "allow TF32 matmuls/convolutions on CUDA for fp32")
+      ("no-export", "skip the exported TorchScript model")
+      ("cuda-graph", "also time a CUDA graph replay of each frame's step")
+      ("h,help", "print this help");
+  const auto args = options.parse(argc, argv);
+  if (args.count("help")) {
+    std::printf("%s\n", options.help().c_str());
+    return 0;
+  }
+  const auto device = pick_device(args["device"].as<std::string>());
+  configure(device, args.count("tf32") > 0);
+  const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
+  if (warmup < 0 || iters < 1) throw InputError("expected --warmup >= 0 and --iters >= 1");
+  if (args["frames"].as<int64_t>() < 2) throw InputError("expected --frames >= 2");
+  std::printf("sfvo_bench e2e: LibTorch %s, %s, TF32 %s, K = %d, stereo once per frame, warm-started\n",
+              compat::torch_version().c_str(), device.str().c_str(), args.count("tf32") ? "on" : "off",
+              args["iterations"].as<int>());
+  PnpOptions solver;
+  solver.iterations = args["iterations"].as<int>();
+  torch::manual_seed(0);
+  model::SfvoNetwork network(model::SfvoNetworkOptions{}, solver);
+  network->to(device);
+  network->eval();
+  torch::NoGradGuard no_grad;
+  for (const auto& size : parse_sizes(args["sizes"].as<std::string>())) {
+    const auto frames = make_frames(size, args["frames"].as<int64_t>(), device);
+    for (const auto& precision : split(args["precisions"].as<std::string>())) {
+      if (precision != "fp32" && !device.is_cuda()) continue;
+      with_precision(precision, [&] {
+        NetworkSequence sequence(network, frames);
+        print_row("network", size, precision, time_frames(device, warmup, iters, [&](int64_t k) { sequence.step(k); }),
+                  device);
+
+        std::map<std::string, std::vector<double>> stage_ms;
+        Stopwatch clock(device);
+        network->set_stage_listener([&](const char* stage) {
+          stage_ms[stage].push_back(clock.elapsed_s() * 1e3);
+          clock.restart();
+        });
+        std::vector<double> totals;
+        for (int k = 1; k <= warmup + iters; ++k) {
+          Stopwatch frame(device);
+          clock.restart();
+          sequence.step(k);
+          if (k > warmup) totals.push_back(frame.elapsed_s() * 1e3);
+        }
+        network->set_stage_listener(nullptr);
+        double sum = 0.0;
+        std::printf("e2e stages    %4ldx%-5ld %-4s", static_cast<long>(size.height), static_cast<long>(size.width),
+                    precision.c_str());
+        for (const char* stage : {"stereo", "flow", "geometry", "confidence", "pnp"}) {
+          auto& all = stage_ms[stage];
+          const std::vector<double> timed(all.begin() + std::min<size_t>(all.size(), warmup), all.end());
+          const double ms = median(timed);
+          sum += ms;
+          std::printf("  %s %.2f", stage, ms);
+        }
+        const double total = median(totals);
+        std::printf("  overhead %.2f  (synchronised frame %.2f ms)\n", total - sum, total);
+        std::fflush(stdout);
+
+        if (args.count("cuda-graph") && device.is_cuda()) {
+          const auto graph = time_cuda_graph_step(network, frames.left, frames.right, frames.intrinsics,
+                                                  frames.baseline, warmup, iters);
+          if (graph.error.empty()) {
+            print_row("graph", size, precision, {graph.ms_per_frame, graph.peak_mib, {}}, device);
+          } else {
+            std::printf("e2e graph     %4ldx%-5ld %-4s capture failed: %s\n", static_cast<long>(size.height),
+                        static_cast<long>(size.width), precision.c_str(), graph.error.c_str());
+          }
+        }
+      });
+#ifdef SFVO_FULL_BUILD
+      if (precision == "fp32" && !args.count("no-export")) {
+        deploy::ExportOptions export_options;
+        export_options.height = size.height;
+        export_options.width = size.width;
+        export_options.config_json = "{}";
+        auto module = deploy::export_network(network, export_options);
+        auto stereo = module.get_method("stereo");
+        auto pair = module.get_method("pair");
+        auto kept = stereo({frames.l(0), frames.r(0)}).toTuple();
+        auto R = torch::eye(3, frames.l(0).options()).unsqueeze(0);
+        auto t = torch::zeros({1, 3}, frames.l(0).options());
+        print_row("exported", size, precision, time_frames(device, warmup, iters, [&](int64_t k) {
+                    auto next = stereo({frames.l(k), frames.r(k)}).toTuple();
+                    const auto out = pair({frames.l(k - 1), frames.l(k), kept->elements()[0], kept->elements()[1],
+                                           next->elements()[0], next->elements()[1], frames.intrinsics,
+                                           frames.baseline, R, t})
+                                         .toTuple();
+                    R = out->elements()[0].toTensor();
+                    t = out->elements()[1].toTensor();
+                    kept = next;
+                  }),
+                  device);
+      }
+#endif
+    }
+  }
+  return 0;
+}
+
+}  // namespace sfvo::bench
