@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
       {"train", sfvo::bench::run_train},
       {"sfvo", sfvo::bench::run_sfvo},
       {"e2e", sfvo::bench::run_e2e},
+      {"matmul", sfvo::bench::run_matmul},
 #ifdef SFVO_FULL_BUILD
       {"loader", sfvo::bench::run_loader},
 #endif

@@ -35,6 +35,7 @@ fi
 for t in solver model; do [ -x ./build-gpu/tests/$t/test_$t ] && ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -2; done
 # Each stage bounded, so one slow stage cannot cost the others' results.
 stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
+stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul
 stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
   stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16

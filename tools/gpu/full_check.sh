@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# On the GPU machine, one call: the whole project (OpenCV included) against PyTorch's bundled
+# LibTorch 2.x with CUDA, from .device/ as tools/gpu/prepare_full_build.sh leaves it. Unpacks the
+# carried dependencies, builds everything, runs the whole test suite ([cuda] cases included), then
+# every benchmark, each under its own time limit: pnp, sfvo, e2e (by stage, the exported model,
+# CUDA graphs), train, match and, with UNIMATCH_SRC set to a checkout of the official code, the
+# official Python UniMatch on the same card. If the full build fails it says why and falls back to
+# tools/gpu/solver_check.sh (no OpenCV). Output goes to ${OUT:-.device/out}.
+# SFVO_FULL_TESTS=0 skips CTest (a benchmark-only lease).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out=${OUT:-.device/out}
+mkdir -p "$out"
+deps=${TMPDIR:-/tmp}/sfvo_full_deps
+rm -rf "$deps" && mkdir -p "$deps"
+tar -C "$deps" -xJf .device/full_deps.tar.xz
+torch_prefix=$(python3 -c 'import torch; print(torch.utils.cmake_prefix_path)')
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
+python3 -c 'import torch; print("torch", torch.__version__, "cuda", torch.version.cuda)' | tee -a "$out/gpu.txt"
+build=build-gpu-full
+if ! cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_PREFIX_PATH="$torch_prefix;$deps;$PWD/.device/deps" -DOpenCV_DIR="$deps/lib/cmake/opencv4" \
+    -DSFVO_SHARED_DIR="$PWD/.device/shared" -DCMAKE_CUDA_ARCHITECTURES=90 >"$out/configure.log" 2>&1 ||
+   ! cmake --build "$build" -j "$(nproc)" >"$out/build.log" 2>&1; then
+  echo "full build failed:"
+  tail -30 "$out/configure.log"
+  [ -f "$out/build.log" ] && grep -E "error|Error" -A5 "$out/build.log" | head -60
+  echo "falling back to tools/gpu/solver_check.sh"
+  exec bash tools/gpu/solver_check.sh
+fi
+echo "build ok"
+if [ "${SFVO_FULL_TESTS:-1}" != 0 ]; then
+  timeout 240 ctest --test-dir "$build" -j 8 --timeout 200 --output-on-failure >"$out/ctest.log" 2>&1 || true
+  tail -5 "$out/ctest.log"
+  grep -E "Failed|\*\*\*|Timeout" "$out/ctest.log" | head -20 || true
+  for t in solver model deploy training; do
+    [ -x "$build/tests/$t/test_$t" ] && "$build/tests/$t/test_$t" "[cuda]" 2>&1 | tail -2
+  done
+fi
+bench=$build/tools/bench/sfvo_bench
+stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
+stage bench_matmul 30 "$bench" matmul
+stage bench_pnp 60 "$bench" pnp --repeats 50
+stage bench_e2e 120 "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph
+stage bench_sfvo 60 "$bench" sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
+stage bench_train 90 "$bench" train --tf32 --sizes 320x640 --batches 4 --iters 3 --warmup 1
+stage bench_match_tf32 60 "$bench" match --devices cuda --tf32
+if [ -n "${UNIMATCH_SRC:-}" ]; then
+  stage bench_official_tf32 60 python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --tf32
+fi
