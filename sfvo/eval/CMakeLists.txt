@@ -13,5 +13,6 @@ sfvo_add_library(sfvo_evaluation
     evaluation.cpp
     report.cpp
     plot.cpp
+    line_chart.cpp
   DEPS sfvo::core Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 add_library(sfvo::eval ALIAS sfvo_evaluation)

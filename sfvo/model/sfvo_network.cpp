@@ -102,6 +102,24 @@ std::pair<torch::Tensor, torch::Tensor> depth_fields(const DenseDirection& d, in
 
 }  // namespace
 
+PnpProblem pnp_problem(const SfvoOutput& out) {
+  auto direction = [](const DenseDirection& d, const torch::Tensor& w_rotation, const torch::Tensor& w_translation) {
+    Correspondences c;
+    c.points = d.points;
+    c.bearings = d.bearings;
+    c.mask = d.valid;
+    c.rotation_weights = w_rotation.flatten(1);  // [B, h*w]
+    if (w_translation.defined()) c.translation_weights = w_translation.flatten(1);
+    return c;
+  };
+  PnpProblem problem;
+  problem.forward = direction(out.correspondences.forward, out.confidence.rotation_forward,
+                              out.confidence.translation_forward);
+  problem.backward = direction(out.correspondences.backward, out.confidence.rotation_backward,
+                               out.confidence.translation_backward);
+  return problem;
+}
+
 StereoMatch SfvoNetworkImpl::match_stereo(const torch::Tensor& left, const torch::Tensor& right) {
   TORCH_CHECK(left.defined() && right.defined() && left.dim() == 4 && left.sizes() == right.sizes(),
               "SfvoNetwork::match_stereo: expected left and right [B, 3, H, W] of one shape, got ",
@@ -178,21 +196,8 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   out.confidence = confidence->forward(frame_t, frame_t1);
   stage_done("confidence");
 
-  auto direction = [&](const DenseDirection& d, const torch::Tensor& w_rotation, const torch::Tensor& w_translation) {
-    Correspondences c;
-    c.points = d.points;
-    c.bearings = d.bearings;
-    c.mask = d.valid;
-    c.rotation_weights = w_rotation.flatten(1);  // [B, h*w]
-    if (w_translation.defined()) c.translation_weights = w_translation.flatten(1);
-    return c;
-  };
   if (!in.solve) return out;
-  PnpProblem problem;
-  problem.forward = direction(out.correspondences.forward, out.confidence.rotation_forward,
-                              out.confidence.translation_forward);
-  problem.backward = direction(out.correspondences.backward, out.confidence.rotation_backward,
-                               out.confidence.translation_backward);
+  const auto problem = pnp_problem(out);
   out.pose = solver_->forward(problem, in.R_init, in.t_init);
   stage_done("pnp");
   return out;

@@ -72,6 +72,10 @@ struct SfvoOutput {
   PnpSolution pose;                         ///< T_t1_t: X_{t+1} = R X_t + t (empty unless inputs.solve)
 };
 
+/// The bidirectional PnP problem of a forward pass: its dense correspondences weighted by its
+/// confidence maps (translation weights absent for a coupled head).
+PnpProblem pnp_problem(const SfvoOutput& out);
+
 /// The SFVO network (paper Fig. 2): UniMatch stereo on frames t and t+1 and bidirectional flow
 /// between the left images, at 1/8 and without upsampling; depth Z = fx·b/δ; dense forward and
 /// backward 3D-2D correspondences; the confidence head's four maps; the bidirectional PnP.
