@@ -43,6 +43,7 @@ void read_section(JsonObject& in, TrainingOptions& out) {
     init.read("unimatch_stereo", out.init.unimatch_stereo);
     init.read("unimatch_flow", out.init.unimatch_flow);
     init.read("checkpoint", out.init.checkpoint);
+    init.read("prefixes", out.init.prefixes);
     init.finish();
   }
   in.read_choice("freeze", out.freeze, kFreeze);
@@ -81,6 +82,7 @@ Json write_section(const TrainingOptions& o) {
   j["init"]["unimatch_stereo"] = o.init.unimatch_stereo;
   j["init"]["unimatch_flow"] = o.init.unimatch_flow;
   j["init"]["checkpoint"] = o.init.checkpoint;
+  j["init"]["prefixes"] = o.init.prefixes;
   j["freeze"] = to_string(o.freeze);
   j["validate_every_epochs"] = o.validate_every_epochs;
   j["scheduler"]["type"] = to_string(o.scheduler.type);

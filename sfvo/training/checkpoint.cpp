@@ -152,20 +152,32 @@ Reader read_entries(const std::string& path) {
 }
 
 // Checks every model entry before anything is copied, so a bad file leaves the module untouched.
-void restore_model(const Reader& reader, torch::nn::Module& module) {
+void restore_model(const Reader& reader, torch::nn::Module& module, const std::vector<std::string>& prefixes = {}) {
   std::vector<std::pair<torch::Tensor, const torch::Tensor*>> copies;
   std::set<std::string> expected;
-  for (const auto& item : module.named_parameters(true)) {
-    const std::string key = "model/" + item.key();
+  std::set<std::string> used_prefixes;
+  auto selected = [&](const std::string& name) {
+    if (prefixes.empty()) return true;
+    for (const auto& p : prefixes) {
+      if (name.rfind(p, 0) == 0) return used_prefixes.insert(p), true;
+    }
+    return false;
+  };
+  auto expect = [&](const std::string& name, const torch::Tensor& value) {
+    if (!selected(name)) return;
+    const std::string key = "model/" + name;
     expected.insert(key);
-    copies.emplace_back(item.value(), &reader.tensor_like(key, item.value()));
-  }
-  for (const auto& item : module.named_buffers(true)) {
-    const std::string key = "model/" + item.key();
-    expected.insert(key);
-    copies.emplace_back(item.value(), &reader.tensor_like(key, item.value()));
+    copies.emplace_back(value, &reader.tensor_like(key, value));
+  };
+  for (const auto& item : module.named_parameters(true)) expect(item.key(), item.value());
+  for (const auto& item : module.named_buffers(true)) expect(item.key(), item.value());
+  for (const auto& p : prefixes) {
+    if (used_prefixes.count(p) == 0) {
+      throw_input_error(reader.path, "init prefix \"" + p + "\": expected parameters of the module under it, got none");
+    }
   }
   for (const auto& [key, value] : reader.entries.tensors) {
+    if (!prefixes.empty()) break;  // a partial load ignores what it did not select
     if (key.rfind("model/", 0) == 0 && expected.count(key) == 0) {
       throw_input_error(reader.path, key + ": expected no such tensor (the module has no parameter or buffer \"" +
                                          key.substr(6) + "\"), got " + shape_text(value));
@@ -335,8 +347,9 @@ CheckpointContents read_checkpoint(const std::string& path) {
                             std::move(reader.entries.floats), std::move(reader.entries.tensors)};
 }
 
-void load_checkpoint_weights(const std::string& path, torch::nn::Module& module) {
-  restore_model(read_entries(path), module);
+void load_checkpoint_weights(const std::string& path, torch::nn::Module& module,
+                             const std::vector<std::string>& prefixes) {
+  restore_model(read_entries(path), module, prefixes);
 }
 
 }  // namespace sfvo::training

@@ -51,8 +51,11 @@ TrainingProgress load_checkpoint(const std::string& path, torch::nn::Module& mod
                                  bool restore_rng = true);
 
 /// Copies only the model/ weights of a checkpoint into `module` (training.init.from = "sfvo").
-/// Same checks as load_checkpoint.
-void load_checkpoint_weights(const std::string& path, torch::nn::Module& module);
+/// Same checks as load_checkpoint. With `prefixes`, only the module's entries whose names start
+/// with one of them are loaded (each must be there with its shape) and the checkpoint's other
+/// entries are ignored; a prefix that selects nothing is an error.
+void load_checkpoint_weights(const std::string& path, torch::nn::Module& module,
+                             const std::vector<std::string>& prefixes = {});
 
 /// Every entry of a checkpoint, by dictionary, after the format and version checks (for importers
 /// and tools that read a checkpoint without the module it came from, e.g. its resolved config).

@@ -135,7 +135,7 @@ TrainResult Trainer::fit(TrainingTask& task, Validator* validator, const std::st
     if (rank > 0) torch::manual_seed(static_cast<uint64_t>(options_.seed + 7919 * rank + progress.iteration));
   } else {
     torch::manual_seed(static_cast<uint64_t>(options_.seed + rank));
-    if (options_.init.from == InitFrom::kSfvo) load_checkpoint_weights(options_.init.checkpoint, module);
+    if (options_.init.from == InitFrom::kSfvo) load_checkpoint_weights(options_.init.checkpoint, module, options_.init.prefixes);
     if (options_.init.from == InitFrom::kUnimatch) task.load_unimatch(options_.init.unimatch_stereo, options_.init.unimatch_flow);
   }
   if (distributed_) distributed_->broadcast_module(module);

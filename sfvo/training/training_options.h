@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace sfvo::training {
 
@@ -27,6 +28,9 @@ struct InitOptions {
   std::string unimatch_flow;
   /// One of our checkpoints (from = sfvo): only its model/ weights are used.
   std::string checkpoint;
+  /// from = sfvo: load only the module's parameters and buffers whose names start with one of these
+  /// (e.g. "flow." for the UniMatch of a pretraining run under a new head); empty: all of them.
+  std::vector<std::string> prefixes;
 };
 
 /// Learning rate as a function of the optimizer step s (0-based), after a linear warmup from 0.

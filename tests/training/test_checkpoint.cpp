@@ -217,3 +217,22 @@ TEST_CASE("the checkpoint importer reads a training checkpoint's weights by thei
   }
   CHECK(parameters > 0);
 }
+
+TEST_CASE("a prefix-limited init loads only the selected parameters, under a head of another shape",
+          "[training][checkpoint]") {
+  torch::manual_seed(3);
+  TinyNet net;
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/c.pt";
+  save_checkpoint(path, *net, nullptr, {});
+  OtherNet other(2, true);  // fc2 of another shape, an extra parameter: a full load refuses both
+  CHECK_THROWS(load_checkpoint_weights(path, *other));
+  const torch::Tensor fc2_before = other->named_parameters()["fc2.weight"].clone();
+  load_checkpoint_weights(path, *other, {"fc1."});
+  CHECK(torch::equal(other->named_parameters()["fc1.weight"], net->named_parameters()["fc1.weight"]));
+  CHECK(torch::equal(other->named_parameters()["fc1.bias"], net->named_parameters()["fc1.bias"]));
+  CHECK(torch::equal(other->named_parameters()["fc2.weight"], fc2_before));
+  CHECK_THROWS_WITH(load_checkpoint_weights(path, *other, {"head."}),
+                    Contains("init prefix \"head.\"") && Contains("got none"));
+  // A selected parameter of another shape is still refused.
+  CHECK_THROWS_WITH(load_checkpoint_weights(path, *other, {"fc2."}), Contains("model/fc2.weight: expected [2, 16]"));
+}
