@@ -46,7 +46,7 @@ GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<
   };
   // Capture needs a side stream, warmed up first (cuDNN autotuning, cuBLAS handles, allocator).
   auto side = c10::cuda::getStreamFromPool(/*isHighPriority=*/false, device.index());
-  side.wait(c10::cuda::getCurrentCUDAStream(device.index()).unwrap());
+  c10::cuda::getCurrentCUDAStream(device.index()).synchronize();
   {
     c10::cuda::CUDAStreamGuard guard(side);
     for (int i = 0; i < 3; ++i) step();

@@ -33,8 +33,9 @@ if [ "${SFVO_FULL_TESTS:-1}" != 0 ]; then
   timeout 240 ctest --test-dir "$build" -j 8 --timeout 200 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*|Timeout" "$out/ctest.log" | head -20 || true
+  # A failing [cuda] case must not end the script before the benchmarks (set -e, pipefail).
   for t in solver model deploy training; do
-    [ -x "$build/tests/$t/test_$t" ] && "$build/tests/$t/test_$t" "[cuda]" 2>&1 | tail -2
+    if [ -x "$build/tests/$t/test_$t" ]; then "$build/tests/$t/test_$t" "[cuda]" 2>&1 | tail -4 || true; fi
   done
 fi
 bench=$build/tools/bench/sfvo_bench

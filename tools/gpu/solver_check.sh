@@ -32,7 +32,9 @@ else
   ./build-gpu/tests/model/test_model "[sfvo],[objective],[parity]" 2>&1 | tail -2
   ./build-gpu/tests/loss/test_loss 2>&1 | tail -2
 fi
-for t in solver model; do [ -x ./build-gpu/tests/$t/test_$t ] && ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -2; done
+for t in solver model; do
+  if [ -x ./build-gpu/tests/$t/test_$t ]; then ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -4 || true; fi
+done
 # Each stage bounded, so one slow stage cannot cost the others' results.
 stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
 stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul

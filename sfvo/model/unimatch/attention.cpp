@@ -27,9 +27,9 @@ torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor&
     // Windows as heads: [N/G, G, L, C] with the [1, G, Lq, Lk] mask broadcast over the batch,
     // instead of materialising an [N, Lq, Lk] copy of the mask.
     const int64_t g = mask.size(0);
-    auto heads = [&](const torch::Tensor& x) { return x.view({n / g, g, x.size(1), x.size(2)}); };
+    auto heads = [&](const torch::Tensor& x) { return x.reshape({n / g, g, x.size(1), x.size(2)}); };
     return at::scaled_dot_product_attention(heads(q), heads(k), heads(v), mask.to(q.scalar_type()).unsqueeze(0))
-        .view({n, lq, v.size(2)});
+        .reshape({n, lq, v.size(2)});  // the fused kernels may return a transposed layout
   }
 #endif
   auto scores = torch::bmm(q, k.transpose(1, 2)) / std::sqrt(static_cast<double>(q.size(2)));  // [N, Lq, Lk]
