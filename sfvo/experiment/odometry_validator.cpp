@@ -1,7 +1,9 @@
 #include "sfvo/experiment/odometry_validator.h"
 
 #include <algorithm>
+#include <cstdio>
 
+#include "sfvo/core/error.h"
 #include "sfvo/eval/evaluation.h"
 #include "sfvo/training/distributed.h"
 
@@ -83,8 +85,17 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
     add(0, start);
     for (size_t i = 1; i < n; ++i) add(i, odometry.step(*sequence).T_w_c);
     if (truth.size() < 2) continue;
-    const auto result = eval::evaluate_trajectories(truth, sequence->name() + " ground truth", estimate,
-                                                    sequence->name() + " validation estimate");
+    eval::EvaluationResult result;
+    try {
+      result = eval::evaluate_trajectories(truth, sequence->name() + " ground truth", estimate,
+                                           sequence->name() + " validation estimate");
+    } catch (const InputError& e) {
+      // An early network can return the fallback identity for every pair, whose positions span no
+      // plane: the alignment is undefined. That is a result of the run, not a reason to stop it.
+      std::fprintf(stderr, "validation: %s: %s\n", sequence->name().c_str(), e.what());
+      metrics.emplace_back(sequence->name() + "/degenerate", 1.0);
+      continue;
+    }
     metrics.emplace_back(sequence->name() + "/ate_m", result.ate_m.rmse);
     metrics.emplace_back(sequence->name() + "/rpe_trans_m", result.rpe_translation_m.rmse);
     metrics.emplace_back(sequence->name() + "/rpe_rot_deg", result.rpe_rotation_deg.rmse);

@@ -1,0 +1,64 @@
+// The model that ships in models/: it loads through the inference loader, and its stereo on a
+// freshly rendered synthetic pair is that of a trained network (an untrained or wrongly loaded one
+// misses the bound by an order of magnitude).
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+
+#include "sfvo/dataset/open_sequence.h"
+#include "sfvo/dataset/samples.h"
+#include "sfvo/dataset/synthetic/synth_options.h"
+#include "sfvo/loss/flow_supervision.h"
+#include "sfvo/pipeline/model_file.h"
+#include "tests/support.h"
+
+namespace {
+
+std::string shipped_model_path() {
+  const char* override_path = std::getenv("SFVO_SHIPPED_MODEL");
+  return override_path != nullptr ? override_path : SFVO_SHIPPED_MODEL;
+}
+
+}  // namespace
+
+TEST_CASE("the shipped model loads and its stereo is a trained network's on a new synthetic pair",
+          "[deploy][shipped]") {
+  const std::string path = shipped_model_path();
+  auto model = sfvo::pipeline::load_sfvo_model(path, torch::kCPU);
+  CHECK(model.input_width == 320);
+  CHECK(model.input_height == 96);
+  CHECK(model.solver_mode == sfvo::PnpMode::kDecoupled);
+  for (const auto& p : model.module.named_parameters()) CHECK(p.value.scalar_type() == torch::kFloat);
+
+  // A KITTI-layout pair at the model's size with a seed no training config uses.
+  sfvo::dataset::synthetic::SynthOptions synth;
+  synth.layout = "kitti";
+  synth.frames = 3;
+  synth.seed = 4242;
+  synth.width = 320;
+  synth.height = 96;
+  synth.threads = 2;
+  synth.out_dir = sfvo::test::make_temp_dir("sfvo_shipped");
+  sfvo::dataset::synthetic::generate_sequence(synth);
+  std::shared_ptr<const sfvo::dataset::StereoSequence> sequence =
+      sfvo::dataset::open_sequence("kitti-color", synth.out_dir, "00");
+  sfvo::dataset::SampleOptions samples;
+  samples.width = 320;
+  samples.height = 96;
+  const auto batch = sfvo::dataset::collate({sfvo::dataset::StereoPairDataset({sequence}, samples).get(0, 0)});
+
+  torch::NoGradGuard no_grad;
+  const auto out = model.module
+                       .forward({batch.left, batch.right, batch.left_next, batch.right_next, batch.intrinsics,
+                                 batch.baseline_m, torch::eye(3).unsqueeze(0), torch::zeros({1, 3})})
+                       .toTupleRef()
+                       .elements();
+  const auto disparity = out[3].toTensor();  // [1, 1, 12, 40], 1/8 pixels
+  const auto target = sfvo::loss::reduce_field(batch.disparity, batch.disparity_valid, 8);
+  const double epe = sfvo::loss::end_point_error(disparity, target.values, target.valid).item<double>();
+  CAPTURE(path, epe);
+  // Measured on this pair: 0.94 (the shipped model), 5.08 (the untrained network of its config,
+  // exported the same way).
+  CHECK(epe < 2.0);
+  CHECK(torch::isfinite(out[1].toTensor()).all().item<bool>());
+}
