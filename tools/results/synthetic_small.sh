@@ -1,36 +1,33 @@
 #!/usr/bin/env bash
-# The evidence of issue 8 for the two-stage small synthetic runs (configs/synthetic_small*.json):
-# exports the trained decoupled and coupled checkpoints and the untrained network (fp16 weights),
-# runs the held-out comparison (tools/results/evaluate.sh), the solver-iteration curves
-# (sfvo_convergence) and the confidence-map figures (sfvo_confidence_maps), and copies the small
-# outputs into docs/results/ (figures, table, JSON, training logs and loss plots).
+# The evidence of issue 8 for the small synthetic runs (configs/synthetic_small*.json): exports the
+# end-to-end checkpoint, the two heads of the confidence ablation and the untrained network (fp16
+# weights), runs the held-out comparison (tools/results/evaluate.sh), the solver-iteration curves
+# (sfvo_convergence) and the confidence maps (sfvo_confidence_maps) of the end-to-end model, and
+# writes them into docs/results/ (docs/results.md describes them).
 #
 #   tools/results/synthetic_small.sh [OUT_DIR]     (default runs/results_small)
 #
-# Needs runs/synthetic_small/checkpoint.pt and runs/synthetic_small_coupled/checkpoint.pt.
+# Checkpoints: SFVO_CHECKPOINT (runs/synthetic_small/checkpoint.pt), SFVO_HEAD_DECOUPLED
+# (runs/head_decoupled/checkpoint.pt), SFVO_HEAD_COUPLED (runs/head_coupled/checkpoint.pt).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-runs/results_small}
 build=${SFVO_BUILD_DIR:-build}
 docs=docs/results
+sfvo=${SFVO_CHECKPOINT:-runs/synthetic_small/checkpoint.pt}
 mkdir -p "$out/models" "$docs"
-"$build/tools/sfvo_export" --checkpoint runs/synthetic_small/checkpoint.pt --weights fp16 --out "$out/models/sfvo.pt"
-"$build/tools/sfvo_export" --checkpoint runs/synthetic_small_coupled/checkpoint.pt --weights fp16 \
-  --out "$out/models/coupled.pt"
+"$build/tools/sfvo_export" --checkpoint "$sfvo" --weights fp16 --out "$out/models/sfvo.pt"
+"$build/tools/sfvo_export" --checkpoint "${SFVO_HEAD_DECOUPLED:-runs/head_decoupled/checkpoint.pt}" --weights fp16 \
+  --out "$out/models/head_decoupled.pt"
+"$build/tools/sfvo_export" --checkpoint "${SFVO_HEAD_COUPLED:-runs/head_coupled/checkpoint.pt}" --weights fp16 \
+  --out "$out/models/head_coupled.pt"
 "$build/tools/sfvo_export" --untrained configs/synthetic_small.json --weights fp16 --out "$out/models/untrained.pt"
-SFVO_RESULTS_FRAMES=${SFVO_RESULTS_FRAMES:-60} bash tools/results/evaluate.sh "$out/eval" sfvo="$out/models/sfvo.pt" \
-  coupled="$out/models/coupled.pt" untrained="$out/models/untrained.pt" >"$docs/synthetic_small_table.md"
-for name in synthetic_small synthetic_small_coupled; do
-  # The held-out dynamic sequence of evaluate.sh (seed 9002) at the size it was rendered.
-  "$build/tools/sfvo_convergence" --checkpoint "runs/$name/checkpoint.pt" --root "$out/eval/data/kitti_dynamic" \
-    --sequence 00 --pairs 59 --iterations 30 --csv "$docs/${name}_convergence.csv" \
-    --plot "$docs/${name}_convergence.png" | tee "$docs/${name}_convergence.txt"
-  "$build/tools/sfvo_confidence_maps" --checkpoint "runs/$name/checkpoint.pt" --root "$out/eval/data/kitti_dynamic" \
-    --sequence 00 --pairs 59 --frame "${SFVO_FIGURE_FRAME:-30}" --plot "$docs/${name}_confidence.png" \
-    --json "$docs/${name}_confidence.json" | tee "$docs/${name}_confidence.txt"
-  cp "runs/$name/train_log.jsonl" "$docs/${name}_train_log.jsonl"
-  cp "runs/$name/loss.png" "$docs/${name}_loss.png"
-done
-cp runs/synthetic_small_pretrain/train_log.jsonl "$docs/synthetic_small_pretrain_train_log.jsonl"
-cp runs/synthetic_small_pretrain/loss.png "$docs/synthetic_small_pretrain_loss.png"
-du -sh "$docs" "$out/models"/*
+models=()
+for name in sfvo head_decoupled head_coupled untrained; do models+=("$name=$out/models/$name.pt"); done
+SFVO_RESULTS_FRAMES=${SFVO_RESULTS_FRAMES:-60} bash tools/results/evaluate.sh "$out/eval" "${models[@]}" \
+  >"$docs/table_small.md"
+# The held-out dynamic sequence of evaluate.sh (seed 9002).
+"$build/tools/sfvo_convergence" --checkpoint "$sfvo" --root "$out/eval/data/kitti_dynamic" --sequence 00 \
+  --pairs 59 --iterations 30 --csv "$docs/convergence.csv" --plot "$docs/convergence.png" | tee "$docs/convergence.txt"
+"$build/tools/sfvo_confidence_maps" --checkpoint "$sfvo" --root "$out/eval/data/kitti_dynamic" --sequence 00 \
+  --pairs 59 --frame 30 --plot "$docs/confidence.png" --json "$docs/confidence.json" | tee "$docs/confidence.txt"
