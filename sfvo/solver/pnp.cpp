@@ -74,7 +74,8 @@ Direction prepare(const Correspondences& c, bool forward, bool coupled) {
   auto ok = torch::isfinite(c.points).all(-1) & (c.points.abs().amax(-1) < kMaxPointNorm) &
             torch::isfinite(c.bearings).all(-1) & torch::isfinite(c.rotation_weights) & torch::isfinite(w_t_raw);
   if (c.mask.defined()) ok = ok & c.mask;
-  const auto unit_z = torch::zeros_like(c.bearings).index_fill_(-1, torch::tensor({2}, c.points.device()), 1.0);
+  auto unit_z = torch::zeros_like(c.bearings);
+  unit_z.select(-1, 2).fill_(1.0);  // on the device: no host-to-device copy (CUDA graph capture)
   const auto zero = torch::zeros_like(c.rotation_weights);
   const auto points = torch::where(ok.unsqueeze(-1), c.points, torch::zeros_like(c.points));
   const auto bearings = torch::where(ok.unsqueeze(-1), c.bearings, unit_z);

@@ -10,8 +10,13 @@ torch::Tensor normalize_imagenet(const torch::Tensor& image) {
   TORCH_CHECK(image.dim() == 4 && image.size(1) == 3, "normalize_imagenet: expected [B, 3, H, W], got ",
               image.sizes());
   const auto options = torch::TensorOptions().dtype(torch::kFloat32).device(image.device());
-  const auto mean = torch::tensor({0.485f, 0.456f, 0.406f}, options).view({1, 3, 1, 1});
-  const auto std = torch::tensor({0.229f, 0.224f, 0.225f}, options).view({1, 3, 1, 1});
+  // Filled on the device: a host tensor copied over would stop CUDA graph capture.
+  auto mean = torch::empty({1, 3, 1, 1}, options), std = torch::empty({1, 3, 1, 1}, options);
+  const float means[3] = {0.485f, 0.456f, 0.406f}, stds[3] = {0.229f, 0.224f, 0.225f};
+  for (int64_t c = 0; c < 3; ++c) {
+    mean.select(1, c).fill_(means[c]);
+    std.select(1, c).fill_(stds[c]);
+  }
   return (image.to(torch::kFloat32) / 255.0 - mean) / std;
 }
 
