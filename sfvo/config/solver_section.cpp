@@ -9,6 +9,8 @@ void read_section(JsonObject& in, PnpOptions& out) {
   in.read("relative_damping", out.relative_damping);
   in.read("rank_tolerance", out.rank_tolerance);
   in.read("condition_tolerance", out.condition_tolerance);
+  in.read_choice("wahba", out.wahba,
+                 {{"auto", WahbaMethod::kAuto}, {"svd", WahbaMethod::kSvd}, {"quaternion", WahbaMethod::kQuaternion}});
   in.read("record_history", out.record_history);
 }
 
@@ -20,6 +22,7 @@ Json write_section(const PnpOptions& o) {
   j["relative_damping"] = o.relative_damping;
   j["rank_tolerance"] = o.rank_tolerance;
   j["condition_tolerance"] = o.condition_tolerance;
+  j["wahba"] = to_string(o.wahba);
   j["record_history"] = o.record_history;
   return j;
 }

@@ -276,7 +276,9 @@ PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tenso
         const auto c = safe_normalize(bwd->points - t.unsqueeze(1));
         H = H + torch::bmm((c * bwd->rotation_weights.unsqueeze(-1)).transpose(1, 2), bwd->a);
       }
-      const auto rotation = procrustes_rotation(H);
+      const bool sync_free = options_.wahba == WahbaMethod::kQuaternion ||
+                             (options_.wahba == WahbaMethod::kAuto && H.is_cuda());
+      const auto rotation = sync_free ? procrustes_rotation_quaternion(H) : procrustes_rotation(H);
       R = rotation.R;
       const auto& s = rotation.singular_values;  // [B, 3]
       const auto rotation_ok = (s.select(1, 0) > 0) & (s.select(1, 1) > options_.rank_tolerance * s.select(1, 0));

@@ -12,6 +12,21 @@ PnpMode pnp_mode_from_string(const std::string& name) {
 
 std::string to_string(PnpMode mode) { return mode == PnpMode::kDecoupled ? "decoupled" : "coupled"; }
 
+WahbaMethod wahba_method_from_string(const std::string& name) {
+  if (name == "auto") return WahbaMethod::kAuto;
+  if (name == "svd") return WahbaMethod::kSvd;
+  if (name == "quaternion") return WahbaMethod::kQuaternion;
+  throw std::invalid_argument("solver.wahba: expected \"auto\", \"svd\" or \"quaternion\", got \"" + name + "\"");
+}
+
+std::string to_string(WahbaMethod method) {
+  switch (method) {
+    case WahbaMethod::kSvd: return "svd";
+    case WahbaMethod::kQuaternion: return "quaternion";
+    default: return "auto";
+  }
+}
+
 void PnpOptions::validate() const {
   std::string problems;
   auto rule = [&](bool ok, const std::string& text) {

@@ -10,6 +10,16 @@ enum class PnpMode {
   kCoupled,    ///< one weight per correspondence; weighted least-squares PnP by Gauss-Newton on SE(3)
 };
 
+/// How the Wahba rotation update is computed (the same rotation either way).
+enum class WahbaMethod {
+  kAuto,        ///< SVD on the CPU, quaternion on CUDA
+  kSvd,         ///< LAPACK / cuSOLVER SVD; on CUDA each call synchronises the device with the host
+  kQuaternion,  ///< Horn's quaternion by repeated squaring: small batched products, no synchronisation
+};
+
+WahbaMethod wahba_method_from_string(const std::string& name);  ///< "auto" | "svd" | "quaternion"
+std::string to_string(WahbaMethod method);
+
 PnpMode pnp_mode_from_string(const std::string& name);  ///< "decoupled" | "coupled"; throws naming the value
 std::string to_string(PnpMode mode);
 
@@ -26,6 +36,7 @@ struct PnpOptions {
   double rank_tolerance = 1e-7;
   /// Translation is unobservable (invalid) when det(A) / (tr(A)/3)^3 falls below this.
   double condition_tolerance = 1e-6;
+  WahbaMethod wahba = WahbaMethod::kAuto;
   /// Keep (R, t) after every iteration in PnpSolution::history (convergence studies).
   bool record_history = false;
 

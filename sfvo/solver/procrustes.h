@@ -20,4 +20,14 @@ struct ProcrustesResult {
 /// Shapes: H [B, 3, 3], finite (the caller sanitises its inputs).
 ProcrustesResult procrustes_rotation(const torch::Tensor& H);
 
+/// The same rotation without an SVD in the forward pass, so that nothing synchronises with the
+/// host (CUDA graphs, no round trip per solver iteration): the unit quaternion of Horn's 4x4
+/// matrix K(H) with the largest eigenvalue, by repeated squaring of K shifted to be positive
+/// semi-definite (each squaring squares the ratio of the two largest eigenvalues, so 16 of them
+/// separate any gap above 1e-4 of the spectrum in float64), and the singular values in closed form
+/// from the eigenvalues of H^T H. Its backward pass is procrustes_rotation's (it takes the SVD
+/// then; training may synchronise). Where the top eigenvalue is not separated (rank-deficient H,
+/// flagged by the singular values), the rotation is a rotation but not unique, as with the SVD.
+ProcrustesResult procrustes_rotation_quaternion(const torch::Tensor& H);
+
 }  // namespace sfvo

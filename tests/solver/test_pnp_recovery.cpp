@@ -142,3 +142,21 @@ TEST_CASE("with uniform weights over 1-80 m the alternation drifts away while th
   CHECK(rotation_error_deg(coupled.R_next_cur, data.R_true).max().item<double>() < 1e-4);
   CHECK(translation_error_m(coupled.t_next_cur, data.t_true).max().item<double>() < 1e-5);
 }
+
+TEST_CASE("the solver with the quaternion Wahba update solves as with the SVD", "[solver][pnp][quaternion]") {
+  torch::manual_seed(23);
+  sfvo::SyntheticSpec spec;
+  spec.batch = 6;
+  auto synthetic = sfvo::make_problem(spec);
+  sfvo::add_observation_noise(synthetic.problem, 0.5, 0.1, 500.0);
+  sfvo::PnpOptions svd_options;
+  svd_options.wahba = sfvo::WahbaMethod::kSvd;
+  auto quaternion_options = svd_options;
+  quaternion_options.wahba = sfvo::WahbaMethod::kQuaternion;
+  const auto a = sfvo::PnpSolver(svd_options)->forward(synthetic.problem);
+  const auto b = sfvo::PnpSolver(quaternion_options)->forward(synthetic.problem);
+  CHECK(a.valid.equal(b.valid));
+  CHECK((a.R_next_cur - b.R_next_cur).abs().max().item<double>() < 1e-8);
+  CHECK((a.t_next_cur - b.t_next_cur).abs().max().item<double>() < 1e-8);
+  CHECK(sfvo::rotation_error_deg(b.R_next_cur, synthetic.R_true).max().item<double>() < 1.0);
+}
