@@ -116,6 +116,7 @@ int run_e2e(int argc, char** argv) {
       ("precisions", "fp32,bf16,fp16 (autocast: CUDA only)", cxxopts::value<std::string>()->default_value("fp32,bf16"))
       ("device", "cpu, cuda or auto", cxxopts::value<std::string>()->default_value("auto"))
       ("iterations", "solver iterations K (warm-started)", cxxopts::value<int>()->default_value("20"))
+      ("wahba", "rotation update: auto, svd or quaternion", cxxopts::value<std::string>()->default_value("auto"))
       ("frames", "distinct frames the sequence cycles through", cxxopts::value<int64_t>()->default_value("6"))
       ("warmup", "untimed frames", cxxopts::value<int>()->default_value("5"))
       ("iters", "timed frames", cxxopts::value<int>()->default_value("30"))
@@ -133,11 +134,12 @@ int run_e2e(int argc, char** argv) {
   const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
   if (warmup < 0 || iters < 1) throw InputError("expected --warmup >= 0 and --iters >= 1");
   if (args["frames"].as<int64_t>() < 2) throw InputError("expected --frames >= 2");
-  std::printf("sfvo_bench e2e: LibTorch %s, %s, TF32 %s, K = %d, stereo once per frame, warm-started\n",
+  std::printf("sfvo_bench e2e: LibTorch %s, %s, TF32 %s, K = %d, Wahba %s, stereo once per frame, warm-started\n",
               compat::torch_version().c_str(), device.str().c_str(), args.count("tf32") ? "on" : "off",
-              args["iterations"].as<int>());
+              args["iterations"].as<int>(), args["wahba"].as<std::string>().c_str());
   PnpOptions solver;
   solver.iterations = args["iterations"].as<int>();
+  solver.wahba = wahba_method_from_string(args["wahba"].as<std::string>());
   torch::manual_seed(0);
   model::SfvoNetwork network(model::SfvoNetworkOptions{}, solver);
   network->to(device);
@@ -179,17 +181,6 @@ int run_e2e(int argc, char** argv) {
         const double total = median(totals);
         std::printf("  overhead %.2f  (synchronised frame %.2f ms)\n", total - sum, total);
         std::fflush(stdout);
-
-        if (args.count("cuda-graph") && device.is_cuda()) {
-          const auto graph = time_cuda_graph_step(network, frames.left, frames.right, frames.intrinsics,
-                                                  frames.baseline, warmup, iters);
-          if (graph.error.empty()) {
-            print_row("graph", size, precision, {graph.ms_per_frame, graph.peak_mib, {}}, device);
-          } else {
-            std::printf("e2e graph     %4ldx%-5ld %-4s capture failed: %s\n", static_cast<long>(size.height),
-                        static_cast<long>(size.width), precision.c_str(), graph.error.c_str());
-          }
-        }
       });
 #ifdef SFVO_FULL_BUILD
       if (precision == "fp32" && !args.count("no-export")) {
@@ -216,6 +207,25 @@ int run_e2e(int argc, char** argv) {
                   device);
       }
 #endif
+    }
+  }
+  // Graph captures last: a capture that fails can leave the CUDA generator in capture mode, which
+  // would fail every later row of the run.
+  if (args.count("cuda-graph") && device.is_cuda()) {
+    for (const auto& size : parse_sizes(args["sizes"].as<std::string>())) {
+      const auto frames = make_frames(size, args["frames"].as<int64_t>(), device);
+      for (const auto& precision : split(args["precisions"].as<std::string>())) {
+        with_precision(precision, [&] {
+          const auto graph =
+              time_cuda_graph_step(network, frames.left, frames.right, frames.intrinsics, frames.baseline, warmup, iters);
+          if (graph.error.empty()) {
+            print_row("graph", size, precision, {graph.ms_per_frame, graph.peak_mib, {}}, device);
+          } else {
+            std::printf("e2e graph     %4ldx%-5ld %-4s capture failed: %s\n", static_cast<long>(size.height),
+                        static_cast<long>(size.width), precision.c_str(), graph.error.c_str());
+          }
+        });
+      }
     }
   }
   return 0;

@@ -7,10 +7,13 @@
 #include <cxxopts.hpp>
 
 #include <algorithm>
+#include <sstream>
+#include <stdexcept>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "sfvo/core/error.h"
 #include "sfvo/core/timer.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/solver/synthetic_problem.h"
@@ -76,7 +79,9 @@ int run_pnp(int argc, char** argv) {
       "iterations", "solver iterations per solve", cxxopts::value<int>()->default_value("20"))(
       "repeats", "timed solves per configuration (median reported)", cxxopts::value<int>()->default_value("20"))(
       "height", "feature map height (1/8 of the image)", cxxopts::value<int>()->default_value("60"))(
-      "width", "feature map width (1/8 of the image)", cxxopts::value<int>()->default_value("80"))("h,help", "usage");
+      "width", "feature map width (1/8 of the image)", cxxopts::value<int>()->default_value("80"))(
+      "wahba", "rotation updates to time: svd, quaternion (comma-separated)",
+      cxxopts::value<std::string>()->default_value("svd,quaternion"))("h,help", "usage");
   const auto args = parser.parse(argc, argv);
   if (args.count("help")) {
     std::printf("%s\n", parser.help().c_str());
@@ -96,23 +101,35 @@ int run_pnp(int argc, char** argv) {
 
   std::printf("PnP solver, N = 2 x %lld correspondences (both directions), K = %d, LibTorch %s, %d CPU threads\n",
               static_cast<long long>(per_direction), iterations, compat::torch_version().c_str(), torch::get_num_threads());
-  std::printf("%-6s %-8s %3s %14s %14s\n", "device", "dtype", "B", "ms / iteration", "ms / solve");
-  PnpOptions options;
-  options.iterations = iterations;
-  PnpSolver solver(options);
+  std::printf("%-6s %-10s %-8s %3s %14s %14s\n", "device", "wahba", "dtype", "B", "ms / iteration", "ms / solve");
+  std::vector<WahbaMethod> methods;
+  std::stringstream list(args["wahba"].as<std::string>());
+  for (std::string item; std::getline(list, item, ',');) {
+    try {
+      methods.push_back(wahba_method_from_string(item));
+    } catch (const std::invalid_argument& e) {
+      throw InputError(std::string("--wahba: ") + e.what());
+    }
+  }
   for (const auto& device : devices) {
-    for (auto dtype : {torch::kFloat32, torch::kFloat64}) {
-      for (int64_t batch : {1, 8}) {
-        torch::manual_seed(1);
-        SyntheticSpec spec;
-        spec.batch = batch;
-        spec.points = per_direction;
-        const auto problem = to_device(make_problem(spec).problem, device, dtype);
-        torch::NoGradGuard no_grad;
-        const double seconds = median_seconds([&] { solver->forward(problem); }, device, 3, repeats);
-        std::printf("%-6s %-8s %3lld %14.4f %14.3f\n", device.is_cuda() ? "cuda" : "cpu",
-                    dtype == torch::kFloat32 ? "float32" : "float64", static_cast<long long>(batch),
-                    1e3 * seconds / iterations, 1e3 * seconds);
+    for (const auto method : methods) {
+      PnpOptions options;
+      options.iterations = iterations;
+      options.wahba = method;
+      PnpSolver solver(options);
+      for (auto dtype : {torch::kFloat32, torch::kFloat64}) {
+        for (int64_t batch : {1, 8}) {
+          torch::manual_seed(1);
+          SyntheticSpec spec;
+          spec.batch = batch;
+          spec.points = per_direction;
+          const auto problem = to_device(make_problem(spec).problem, device, dtype);
+          torch::NoGradGuard no_grad;
+          const double seconds = median_seconds([&] { solver->forward(problem); }, device, 3, repeats);
+          std::printf("%-6s %-10s %-8s %3lld %14.4f %14.3f\n", device.is_cuda() ? "cuda" : "cpu", to_string(method).c_str(),
+                      dtype == torch::kFloat32 ? "float32" : "float64", static_cast<long long>(batch),
+                      1e3 * seconds / iterations, 1e3 * seconds);
+        }
       }
     }
   }
