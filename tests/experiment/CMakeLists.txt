@@ -1,8 +1,10 @@
 sfvo_add_test(test_experiment
   SOURCES
     test_train_experiment.cpp
+    test_odometry_validator.cpp
     ../dataset/synth_fixture.cpp
-  DEPS sfvo::experiment sfvo::config sfvo::dataset nlohmann_json::nlohmann_json)
+    ../model/sfvo_test_scene.cpp
+  DEPS sfvo::experiment sfvo::config sfvo::dataset sfvo::model nlohmann_json::nlohmann_json)
 if(TARGET sfvo_train AND TARGET sfvo_synth AND TARGET sfvo_export)
   add_test(NAME sfvo_train_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sfvo_train_cli.sh $<TARGET_FILE:sfvo_train>
            $<TARGET_FILE:sfvo_synth> ${PROJECT_SOURCE_DIR}/configs $<TARGET_FILE:sfvo_export> $<TARGET_FILE:sfvo_infer>)

@@ -1,0 +1,59 @@
+// The per-epoch odometry validation: its metrics, and a degenerate estimate that must not stop a run.
+#include <catch2/catch.hpp>
+
+#include "sfvo/dataset/open_sequence.h"
+#include "sfvo/experiment/odometry_validator.h"
+#include "tests/dataset/synth_fixture.h"
+#include "tests/model/sfvo_test_scene.h"
+
+namespace {
+
+std::vector<std::shared_ptr<const sfvo::dataset::StereoSequence>> tiny_sequences() {
+  return {sfvo::dataset::open_sequence("kitti-color", sfvo::test::tiny_kitti().root, "00")};
+}
+
+bool has(const sfvo::training::ValidationMetrics& metrics, const std::string& name) {
+  for (const auto& [key, value] : metrics) {
+    if (key == name) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("a network whose weights are all zero yields a degenerate estimate that is reported, not thrown",
+          "[experiment][validator]") {
+  torch::manual_seed(3);
+  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  network->eval();
+  {
+    // Every confidence logit at -1e4: no correspondence has weight, every pair is invalid and the
+    // odometry keeps the identity, so the estimated positions span no plane.
+    torch::NoGradGuard no_grad;
+    for (auto& p : network->named_parameters()) {
+      if (p.key().find("confidence.") == 0) p.value().zero_();
+      if (p.key() == "confidence.forward_out.bias" || p.key() == "confidence.backward_out.bias") p.value().fill_(-1e4);
+    }
+  }
+  sfvo::experiment::OdometryValidatorOptions options;
+  options.max_frames = 4;
+  sfvo::experiment::OdometryValidator validator(network, tiny_sequences(), options);
+  sfvo::training::ValidationMetrics metrics;
+  REQUIRE_NOTHROW(metrics = validator.validate(*network, 0, 0));
+  CHECK(has(metrics, "kitti/00/degenerate"));
+  CHECK_FALSE(has(metrics, "ate_m"));
+}
+
+TEST_CASE("the validator reports per-sequence and mean ATE and RPE of a working network", "[experiment][validator]") {
+  torch::manual_seed(3);
+  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  network->eval();
+  sfvo::experiment::OdometryValidatorOptions options;
+  options.max_frames = 4;
+  sfvo::experiment::OdometryValidator validator(network, tiny_sequences(), options);
+  const auto metrics = validator.validate(*network, 0, 0);
+  for (const char* name : {"kitti/00/ate_m", "kitti/00/rpe_trans_m", "kitti/00/rpe_rot_deg", "ate_m"}) {
+    CAPTURE(name);
+    CHECK(has(metrics, name));
+  }
+}
