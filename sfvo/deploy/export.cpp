@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <functional>
-#include <unordered_set>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "sfvo/config/experiment_config.h"
 #include "sfvo/core/atomic_file.h"
@@ -59,10 +59,15 @@ void store_weights_as_half(torch::jit::Module& module) {
   }
   for (const auto& method : module.get_methods()) {
     const auto graph = method.graph();
+    // Traced graphs are flat, but a read inside a block would otherwise be missed silently.
     std::vector<torch::jit::Node*> reads;
-    for (auto* node : graph->nodes()) {
-      if (node->kind() == c10::prim::GetAttr && halved.count(node->s(c10::attr::name))) reads.push_back(node);
-    }
+    std::function<void(torch::jit::Block*)> collect = [&](torch::jit::Block* block) {
+      for (auto* node : block->nodes()) {
+        if (node->kind() == c10::prim::GetAttr && halved.count(node->s(c10::attr::name))) reads.push_back(node);
+        for (auto* inner : node->blocks()) collect(inner);
+      }
+    };
+    collect(graph->block());
     for (auto* read : reads) {
       torch::jit::WithInsertPoint after_read(read->next());
       auto* as_float = graph->insert(

@@ -5,12 +5,10 @@
 // cost does not depend on them).
 #include <cxxopts.hpp>
 
-#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
 
-#include "sfvo/core/error.h"
 #include "sfvo/core/timer.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/model/sfvo_network.h"
