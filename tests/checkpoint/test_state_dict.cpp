@@ -62,6 +62,8 @@ TEST_CASE("every truncation of the official checkpoint is an InputError", "[chec
 
 TEST_CASE("bit flips in the official checkpoint load or raise InputError, never crash", "[checkpoint][robustness]") {
   const auto bytes = read_file(fixture_checkpoint());
+  // Without the fixture the offsets below would divide by zero: fail by name instead of crashing.
+  REQUIRE_FALSE(bytes.empty());
   const auto dir = sfvo::test::make_temp_dir("sfvo_flipped");
   std::mt19937_64 rng(42);
   // The pickle and zip directory are where structure lives: flip there more often than in weights.
