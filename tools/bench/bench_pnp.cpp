@@ -18,6 +18,7 @@
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/solver/synthetic_problem.h"
 #include "tools/bench/benchmarks.h"
+#include "tools/bench/cuda_graph_step.h"
 
 namespace sfvo::bench {
 namespace {
@@ -129,6 +130,29 @@ int run_pnp(int argc, char** argv) {
           std::printf("%-6s %-10s %-8s %3lld %14.4f %14.3f\n", device.is_cuda() ? "cuda" : "cpu", to_string(method).c_str(),
                       dtype == torch::kFloat32 ? "float32" : "float64", static_cast<long long>(batch),
                       1e3 * seconds / iterations, 1e3 * seconds);
+        }
+      }
+    }
+    // The sync-free update makes the whole K-iteration solve one capturable sequence of kernels:
+    // replaying it as a CUDA graph removes the per-kernel launch cost that dominates at B = 1.
+    if (device.is_cuda() && std::find(methods.begin(), methods.end(), WahbaMethod::kQuaternion) != methods.end()) {
+      PnpOptions options;
+      options.iterations = iterations;
+      options.wahba = WahbaMethod::kQuaternion;
+      PnpSolver solver(options);
+      for (int64_t batch : {1, 8}) {
+        torch::manual_seed(1);
+        SyntheticSpec spec;
+        spec.batch = batch;
+        spec.points = per_direction;
+        const auto problem = to_device(make_problem(spec).problem, device, torch::kFloat32);
+        torch::NoGradGuard no_grad;
+        const auto graph = time_cuda_graph([&] { solver->forward(problem); }, [](int) {}, device, 3, repeats);
+        if (graph.error.empty()) {
+          std::printf("%-6s %-10s %-8s %3lld %14.4f %14.3f\n", "cuda", "quat+graph", "float32",
+                      static_cast<long long>(batch), graph.ms_per_frame / iterations, graph.ms_per_frame);
+        } else {
+          std::printf("cuda   quat+graph B=%lld capture failed: %s\n", static_cast<long long>(batch), graph.error.c_str());
         }
       }
     }

@@ -55,37 +55,44 @@ int run_train(int argc, char** argv) {
       const int64_t batch = std::stoll(batch_text);
       for (const auto& precision : split(args["precisions"].as<std::string>())) {
         if (precision != "fp32" && !device.is_cuda()) continue;
-        torch::manual_seed(0);
-        model::SfvoNetwork network(model::SfvoNetworkOptions{}, solver);
-        network->to(device);
-        network->train();
-        torch::optim::AdamW optimizer(network->parameters(), torch::optim::AdamWOptions(1e-4));
-        const auto inputs = make_inputs(batch, size, device);
-        auto T = torch::eye(4).unsqueeze(0).repeat({batch, 1, 1});
-        T.select(1, 2).select(1, 3).fill_(-0.8);  // 0.8 m forward
-        T = T.to(device);
-        std::vector<double> times;
-        reset_peak_memory(device);
-        bool finite = true;
-        const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
-        for (int i = 0; i < warmup + iters; ++i) {
-          Stopwatch watch(device);
-          optimizer.zero_grad();
-          loss::LossTerms terms;
-          with_precision(precision, [&] {
-            const auto out = network->forward(inputs);
-            terms = model::supervised_loss(inputs, out, T);
-          });
-          terms.total.backward();
-          optimizer.step();
-          finite = finite && std::isfinite(terms.total.item<double>());
-          if (i >= warmup) times.push_back(watch.elapsed_s() * 1e3);
+        // A size that does not fit the card is a figure too (where the memory ends), not a crash.
+        try {
+          torch::manual_seed(0);
+          model::SfvoNetwork network(model::SfvoNetworkOptions{}, solver);
+          network->to(device);
+          network->train();
+          torch::optim::AdamW optimizer(network->parameters(), torch::optim::AdamWOptions(1e-4));
+          const auto inputs = make_inputs(batch, size, device);
+          auto T = torch::eye(4).unsqueeze(0).repeat({batch, 1, 1});
+          T.select(1, 2).select(1, 3).fill_(-0.8);  // 0.8 m forward
+          T = T.to(device);
+          std::vector<double> times;
+          reset_peak_memory(device);
+          bool finite = true;
+          const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
+          for (int i = 0; i < warmup + iters; ++i) {
+            Stopwatch watch(device);
+            optimizer.zero_grad();
+            loss::LossTerms terms;
+            with_precision(precision, [&] {
+              const auto out = network->forward(inputs);
+              terms = model::supervised_loss(inputs, out, T);
+            });
+            terms.total.backward();
+            optimizer.step();
+            finite = finite && std::isfinite(terms.total.item<double>());
+            if (i >= warmup) times.push_back(watch.elapsed_s() * 1e3);
+          }
+          const double ms = median(times);
+          std::printf("train %4ldx%-5ld B=%-2ld %-4s %9.1f ms/step %8.2f samples/s", static_cast<long>(size.height),
+                      static_cast<long>(size.width), static_cast<long>(batch), precision.c_str(), ms, batch * 1e3 / ms);
+          if (device.is_cuda()) std::printf("  peak %8.1f MiB", peak_memory_mib(device));
+          std::printf("%s\n", finite ? "" : "  (non-finite loss)");
+        } catch (const c10::Error& error) {
+          if (std::string(error.what()).find("out of memory") == std::string::npos) throw;
+          std::printf("train %4ldx%-5ld B=%-2ld %-4s out of memory\n", static_cast<long>(size.height),
+                      static_cast<long>(size.width), static_cast<long>(batch), precision.c_str());
         }
-        const double ms = median(times);
-        std::printf("train %4ldx%-5ld B=%-2ld %-4s %9.1f ms/step %8.2f samples/s", static_cast<long>(size.height),
-                    static_cast<long>(size.width), static_cast<long>(batch), precision.c_str(), ms, batch * 1e3 / ms);
-        if (device.is_cuda()) std::printf("  peak %8.1f MiB", peak_memory_mib(device));
-        std::printf("%s\n", finite ? "" : "  (non-finite loss)");
         std::fflush(stdout);
       }
     }

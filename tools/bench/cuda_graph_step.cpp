@@ -12,39 +12,13 @@
 
 namespace sfvo::bench {
 
-GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<torch::Tensor>& left,
-                                 const std::vector<torch::Tensor>& right, const torch::Tensor& intrinsics,
-                                 const torch::Tensor& baseline, int warmup, int iters) {
+GraphTiming time_cuda_graph(const std::function<void()>& step, const std::function<void(int)>& before_replay,
+                            const torch::Device& device, int warmup, int iters) {
   GraphTiming result;
 #ifndef SFVO_BENCH_CUDA_GRAPH
-  (void)network, (void)left, (void)right, (void)intrinsics, (void)baseline, (void)warmup, (void)iters;
+  (void)step, (void)before_replay, (void)device, (void)warmup, (void)iters;
   result.error = "this build's LibTorch has no CUDA";
 #else
-  const auto device = left.front().device();
-  const auto options = left.front().options();
-  const auto frame = [&](const std::vector<torch::Tensor>& v, int64_t k) { return v[k % v.size()]; };
-  // The graph reads and writes these addresses on every replay.
-  auto left_t = frame(left, 0).clone(), left_t1 = frame(left, 1).clone(), right_t1 = frame(right, 1).clone();
-  const auto first = network->match_stereo(frame(left, 0), frame(right, 0));
-  auto disparity_t = first.disparity.clone(), features_t = first.features.clone();
-  auto R = torch::eye(3, options).unsqueeze(0), t = torch::zeros({1, 3}, options);
-  torch::Tensor next_disparity, next_features, R_out, t_out;
-  auto step = [&] {
-    const auto next = network->match_stereo(left_t1, right_t1);
-    model::SfvoInputs in;
-    in.left_t = left_t;
-    in.left_t1 = left_t1;
-    in.intrinsics = intrinsics;
-    in.baseline_m = baseline;
-    in.R_init = R;
-    in.t_init = t;
-    const auto out = network->forward_with_stereo(in, {disparity_t, features_t}, next);
-    next_disparity = next.disparity;
-    next_features = next.features;
-    R_out = out.pose.R_next_cur;
-    t_out = out.pose.t_next_cur;
-  };
-  // Capture needs a side stream, warmed up first (cuDNN autotuning, cuBLAS handles, allocator).
   auto side = c10::cuda::getStreamFromPool(/*isHighPriority=*/false, device.index());
   c10::cuda::getCurrentCUDAStream(device.index()).synchronize();
   {
@@ -72,15 +46,7 @@ GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<
   reset_peak_memory(device);
   for (int k = 1; k <= warmup + iters; ++k) {
     Stopwatch watch(device);
-    if (k > 1) {
-      left_t.copy_(left_t1);
-      left_t1.copy_(frame(left, k));
-      right_t1.copy_(frame(right, k));
-      disparity_t.copy_(next_disparity);
-      features_t.copy_(next_features);
-      R.copy_(R_out);
-      t.copy_(t_out);
-    }
+    before_replay(k);
     graph.replay();
     if (k > warmup) times.push_back(watch.elapsed_s() * 1e3);
   }
@@ -88,6 +54,46 @@ GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<
   result.peak_mib = peak_memory_mib(device);
 #endif
   return result;
+}
+
+GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<torch::Tensor>& left,
+                                 const std::vector<torch::Tensor>& right, const torch::Tensor& intrinsics,
+                                 const torch::Tensor& baseline, int warmup, int iters) {
+  const auto device = left.front().device();
+  const auto options = left.front().options();
+  const auto frame = [&](const std::vector<torch::Tensor>& v, int64_t k) { return v[k % v.size()]; };
+  // The graph reads and writes these addresses on every replay.
+  auto left_t = frame(left, 0).clone(), left_t1 = frame(left, 1).clone(), right_t1 = frame(right, 1).clone();
+  const auto first = network->match_stereo(frame(left, 0), frame(right, 0));
+  auto disparity_t = first.disparity.clone(), features_t = first.features.clone();
+  auto R = torch::eye(3, options).unsqueeze(0), t = torch::zeros({1, 3}, options);
+  torch::Tensor next_disparity, next_features, R_out, t_out;
+  const auto step = [&] {
+    const auto next = network->match_stereo(left_t1, right_t1);
+    model::SfvoInputs in;
+    in.left_t = left_t;
+    in.left_t1 = left_t1;
+    in.intrinsics = intrinsics;
+    in.baseline_m = baseline;
+    in.R_init = R;
+    in.t_init = t;
+    const auto out = network->forward_with_stereo(in, {disparity_t, features_t}, next);
+    next_disparity = next.disparity;
+    next_features = next.features;
+    R_out = out.pose.R_next_cur;
+    t_out = out.pose.t_next_cur;
+  };
+  const auto advance = [&](int k) {
+    if (k == 1) return;
+    left_t.copy_(left_t1);
+    left_t1.copy_(frame(left, k));
+    right_t1.copy_(frame(right, k));
+    disparity_t.copy_(next_disparity);
+    features_t.copy_(next_features);
+    R.copy_(R_out);
+    t.copy_(t_out);
+  };
+  return time_cuda_graph(step, advance, device, warmup, iters);
 }
 
 }  // namespace sfvo::bench

@@ -6,7 +6,8 @@
 # CUDA graphs), train, match and, with UNIMATCH_SRC set to a checkout of the official code, the
 # official Python UniMatch on the same card. If the full build fails it says why and falls back to
 # tools/gpu/solver_check.sh (no OpenCV). Output goes to ${OUT:-.device/out}.
-# SFVO_FULL_TESTS=0 skips CTest (a benchmark-only lease).
+# SFVO_FULL_TESTS=0 skips CTest (a benchmark-only lease); SFVO_STAGES (comma-separated, default
+# all) picks the benchmark stages, so that one lease can be split over calls of 10 minutes.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${OUT:-.device/out}
@@ -33,20 +34,32 @@ if [ "${SFVO_FULL_TESTS:-1}" != 0 ]; then
   timeout 240 ctest --test-dir "$build" -j 8 --timeout 200 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*|Timeout" "$out/ctest.log" | head -20 || true
+  # Whether a failure under -j 8 is the test's or the concurrency's: the failed ones again, alone.
+  timeout 120 ctest --test-dir "$build" --rerun-failed --timeout 100 --output-on-failure >"$out/ctest_rerun.log" 2>&1 || true
+  echo "-- failed ones rerun one at a time:"; tail -4 "$out/ctest_rerun.log"
   # A failing [cuda] case must not end the script before the benchmarks (set -e, pipefail).
   for t in solver model deploy training; do
-    if [ -x "$build/tests/$t/test_$t" ]; then "$build/tests/$t/test_$t" "[cuda]" 2>&1 | tail -4 || true; fi
+    if [ -x "$build/tests/$t/test_$t" ]; then
+      "$build/tests/$t/test_$t" "[cuda]" >"$out/cuda_$t.log" 2>&1 || true
+      tail -3 "$out/cuda_$t.log"
+      grep -B3 -A12 "FAILED" "$out/cuda_$t.log" | head -80 || true
+    fi
   done
 fi
 bench=$build/tools/bench/sfvo_bench
-stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
+stages=${SFVO_STAGES:-all}
+stage() {
+  local name=$1 limit=$2; shift 2
+  [[ "$stages" == all || ",$stages," == *",${name#bench_},"* ]] || return 0
+  echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"
+}
 stage bench_matmul 30 "$bench" matmul
 stage bench_pnp 60 "$bench" pnp --repeats 50
-stage bench_e2e 120 "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph
+stage bench_e2e 180 "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph
 # Before and after the sync-free rotation update (auto = quaternion on CUDA).
 stage bench_e2e_svd 60 "$bench" e2e --tf32 --precisions fp32 --wahba svd --no-export
 stage bench_sfvo 60 "$bench" sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
-stage bench_train 90 "$bench" train --tf32 --sizes 320x640 --batches 4 --iters 3 --warmup 1
+stage bench_train 240 "$bench" train --tf32 --sizes 320x640,352x1216 --batches 4,8 --iters 3 --warmup 1
 stage bench_match_tf32 60 "$bench" match --devices cuda --tf32
 if [ -n "${UNIMATCH_SRC:-}" ]; then
   stage bench_official_tf32 60 python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --tf32
