@@ -1,12 +1,12 @@
 set(_bench_sources main.cpp bench_common.cpp network_bench_support.cpp bench_pnp.cpp bench_match.cpp bench_sfvo.cpp
   bench_e2e.cpp bench_matmul.cpp cuda_graph_step.cpp)
 if(NOT SFVO_WITHOUT_OPENCV)
-  list(APPEND _bench_sources bench_loader.cpp)
+  list(APPEND _bench_sources bench_loader.cpp bench_precision.cpp)
 endif()
 sfvo_add_executable(sfvo_bench SOURCES ${_bench_sources}
   DEPS sfvo::model sfvo::solver sfvo::geometry sfvo::unimatch sfvo::checkpoint sfvo::core cxxopts::cxxopts)
 if(NOT SFVO_WITHOUT_OPENCV)
-  target_link_libraries(sfvo_bench PRIVATE sfvo::dataset sfvo::deploy ${OpenCV_LIBS})
+  target_link_libraries(sfvo_bench PRIVATE sfvo::dataset sfvo::deploy sfvo::experiment ${OpenCV_LIBS})
   target_compile_definitions(sfvo_bench PRIVATE SFVO_FULL_BUILD=1)
 endif()
 if(SFVO_TORCH_HAS_CUDA)

@@ -13,6 +13,7 @@ namespace sfvo::bench {
 int run_pnp(int argc, char** argv);
 int run_match(int argc, char** argv);
 int run_loader(int argc, char** argv);
+int run_precision(int argc, char** argv);
 int run_train(int argc, char** argv);
 int run_sfvo(int argc, char** argv);
 int run_e2e(int argc, char** argv);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
       {"matmul", sfvo::bench::run_matmul},
 #ifdef SFVO_FULL_BUILD
       {"loader", sfvo::bench::run_loader},
+      {"precision", sfvo::bench::run_precision},
 #endif
   };
   auto usage = [&] {

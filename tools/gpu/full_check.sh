@@ -64,3 +64,12 @@ stage bench_match_tf32 60 "$bench" match --devices cuda --tf32
 if [ -n "${UNIMATCH_SRC:-}" ]; then
   stage bench_official_tf32 60 python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --tf32
 fi
+# The accuracy cost of mixed precision: a trained checkpoint (carried) on a held-out sfvo_synth
+# sequence rendered here (evaluate.sh's static one: seed 9001, 640x192, 60 frames).
+checkpoint=${SFVO_PRECISION_CHECKPOINT:-runs/gpu_synthetic_small/checkpoint.pt}
+if [[ "$stages" == all || ",$stages," == *",precision,"* ]] && [ -f "$checkpoint" ]; then
+  "$build/tools/sfvo_synth" --out .device-data/kitti_static --frames 60 --seed 9001 --width 640 --height 192 \
+    --no-gray --textures .device/shared/textures >/dev/null
+  stage bench_precision 120 "$bench" precision --tf32 --checkpoint "$checkpoint" --root .device-data/kitti_static \
+    --sequence 00 --pairs 0
+fi

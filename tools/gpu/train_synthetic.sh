@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# On the GPU machine, one call: renders the sfvo_synth training data a config names and trains it
+# for at most a wall-clock budget, then leaves the checkpoint (in 6 MB pieces: a larger file does not
+# come back), the log and the loss plot in ${OUT:-.device/out}. Builds first (tools/gpu/full_check.sh
+# with no tests and no benchmarks) when build-gpu-full/ has no sfvo_train.
+#
+#   SFVO_TRAIN_SECONDS=420 bash tools/gpu/train_synthetic.sh configs/synthetic_small_long.json
+#
+# The data: sequences 00..NN of the config's first training root plus its validation sequence,
+# KITTI layout at the config's sample size, seed 101 + index, every third sequence with two moving
+# cars, 120 frames, textures from .device/shared/textures. The config's init checkpoint, if any,
+# must have been carried to the path the config names.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+config=$1
+out=${OUT:-.device/out}
+build=${SFVO_BUILD_DIR:-build-gpu-full}
+mkdir -p "$out"
+if [ ! -x "$build/train/sfvo_train" ]; then
+  SFVO_FULL_TESTS=0 SFVO_STAGES=none bash tools/gpu/full_check.sh >"$out/build_stage.txt" 2>&1 || true
+  tail -3 "$out/build_stage.txt"
+fi
+read -r root width height output_dir sequences < <(python3 - "$config" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+train, validation = c["data"]["train"][0], c["data"]["validation"][0]
+names = sorted(set(train["sequences"]) | set(validation["sequences"]))
+s = c["data"]["samples"]
+print(train["root"], s["width"], s["height"], c["training"]["output_dir"], ",".join(names))
+PY
+)
+start=$(date +%s)
+IFS=, read -ra names <<<"$sequences"
+for name in "${names[@]}"; do
+  index=$((10#$name))
+  dynamic=$(( index % 3 == 2 ? 2 : 0 ))
+  "$build/tools/sfvo_synth" --out "$root" --sequence "$name" --seed $((101 + index)) --frames 120 \
+    --width "$width" --height "$height" --no-gray --dynamic "$dynamic" --textures .device/shared/textures \
+    --threads 2 >/dev/null &
+done
+wait
+echo "rendered ${#names[@]} sequences into $root in $(( $(date +%s) - start )) s"
+# SIGINT makes sfvo_train write its checkpoint and stop (exit 130).
+status=0
+timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" >"$out/train_stdout.txt" 2>&1 || status=$?
+echo "sfvo_train exit $status after $(( $(date +%s) - start )) s"
+tail -5 "$out/train_stdout.txt"
+cp "$output_dir"/train_log.jsonl "$output_dir"/config.json "$out/" 2>/dev/null || true
+cp "$output_dir"/*.png "$out/" 2>/dev/null || true
+if [ -f "$output_dir/checkpoint.pt" ]; then
+  sha256sum "$output_dir/checkpoint.pt" >"$out/checkpoint.sha256"
+  split -b 6M "$output_dir/checkpoint.pt" "$out/checkpoint.pt.part-"
+fi
+ls -la "$out"
