@@ -114,9 +114,18 @@ torch::Tensor ConfidenceHeadImpl::tokens_of(const FrameEvidence& frame) {
   const auto fields = torch::cat({frame.flow, frame.disparity, frame.log_depth, frame.valid}, 1);  // [B, 5, h, w]
   const auto fused = fuse->forward(torch::cat({frame.stereo_features, frame.flow_features, fields}, 1));  // [B, d, h, w]
   const int64_t h = fused.size(2), w = fused.size(3);
-  const auto position =
-      unimatch::sine_position_encoding(options_.d_model, h, w, fused.device()).to(fused.scalar_type());  // [d, h, w]
-  return (fused + position).flatten(2).transpose(1, 2);  // [B, h*w, d]
+  const auto position = position_encoding(h, w, fused.device()).to(fused.scalar_type());  // [d, h, w]
+  return (fused + position).flatten(2).transpose(1, 2);                                      // [B, h*w, d]
+}
+
+torch::Tensor ConfidenceHeadImpl::position_encoding(int64_t h, int64_t w, const torch::Device& device) {
+  const auto key = std::make_tuple(h, w, static_cast<int>(device.type()), static_cast<int>(device.index()));
+  const auto found = position_cache_.find(key);
+  if (found != position_cache_.end()) return found->second;
+  if (position_cache_.size() >= 16) position_cache_.clear();  // bounded: sizes change rarely
+  const auto position = unimatch::sine_position_encoding(options_.d_model, h, w, device);
+  position_cache_.emplace(key, position);
+  return position;
 }
 
 torch::Tensor ConfidenceHeadImpl::depth_prior(const FrameEvidence& frame) const {

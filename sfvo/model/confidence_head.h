@@ -3,6 +3,8 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <map>
+#include <tuple>
 
 namespace sfvo::model {
 
@@ -91,11 +93,14 @@ class ConfidenceHeadImpl : public torch::nn::Module {
 
  private:
   torch::Tensor tokens_of(const FrameEvidence& frame);  // [B, h*w, d_model]
+  /// The sine encoding of an h x w map, [d_model, h, w], computed once per size and device.
+  torch::Tensor position_encoding(int64_t h, int64_t w, const torch::Device& device);
   /// +α·clamp(log Z − median) per pixel of one frame, 0 where invalid. Shapes: [B, 1, h, w] -> [B, h*w].
   torch::Tensor depth_prior(const FrameEvidence& frame) const;
 
   ConfidenceHeadOptions options_;
   int64_t maps_;
+  std::map<std::tuple<int64_t, int64_t, int, int>, torch::Tensor> position_cache_;
   torch::nn::Sequential fuse{nullptr};
   torch::nn::ModuleList encoder{nullptr}, decoder{nullptr};
   torch::nn::Linear forward_out{nullptr}, backward_out{nullptr};
