@@ -18,10 +18,9 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
-#include "sfvo/dataset/open_sequence.h"
 #include "sfvo/dataset/samples.h"
-#include "sfvo/deploy/export.h"
 #include "sfvo/eval/line_chart.h"
+#include "sfvo/experiment/checkpoint_on_sequence.h"
 #include "sfvo/experiment/sfvo_task.h"
 
 namespace {
@@ -116,17 +115,13 @@ int main(int argc, char** argv) {
     if (!args.count("checkpoint") || !args.count("root")) {
       throw sfvo::InputError("usage: expected --checkpoint CKPT --root DIR (see --help)");
     }
-    std::string config_json;
-    auto network = sfvo::deploy::network_from_checkpoint(args["checkpoint"].as<std::string>(), &config_json);
-    network->eval();
-    const auto [height, width] = sfvo::deploy::trained_input_size(config_json);
-    std::shared_ptr<const sfvo::dataset::StereoSequence> sequence = sfvo::dataset::open_sequence(
-        args["dataset"].as<std::string>(), args["root"].as<std::string>(), args["sequence"].as<std::string>());
-    sfvo::dataset::SampleOptions samples;
-    samples.width = static_cast<int>(width);
-    samples.height = static_cast<int>(height);
-    samples.factor = static_cast<int>(network->options().size_divisor());
-    sfvo::dataset::StereoPairDataset pairs({sequence}, samples);
+    const auto opened = sfvo::experiment::open_checkpoint_on_sequence(
+        args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),
+        args["sequence"].as<std::string>(), /*dense_ground_truth=*/true);
+    auto network = opened.network;
+    const auto& sequence = opened.sequence;
+    const auto& pairs = *opened.pairs;
+    const int64_t height = opened.height, width = opened.width;
     const size_t count = std::min(args["pairs"].as<size_t>(), pairs.size());
     const size_t drawn = args["frame"].as<size_t>();
     if (count == 0 || drawn >= pairs.size()) {

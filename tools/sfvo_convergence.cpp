@@ -13,10 +13,9 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
-#include "sfvo/dataset/open_sequence.h"
 #include "sfvo/dataset/samples.h"
-#include "sfvo/deploy/export.h"
 #include "sfvo/eval/line_chart.h"
+#include "sfvo/experiment/checkpoint_on_sequence.h"
 #include "sfvo/experiment/sfvo_task.h"
 #include "sfvo/geometry/so3.h"
 
@@ -74,23 +73,18 @@ int main(int argc, char** argv) {
     }
     const int K = args["iterations"].as<int>();
     if (K < 1 || K > 1000) throw sfvo::InputError("--iterations: expected 1..1000, got " + std::to_string(K));
-    std::string config_json;
-    auto network = sfvo::deploy::network_from_checkpoint(args["checkpoint"].as<std::string>(), &config_json);
-    network->eval();
-    const auto [height, width] = sfvo::deploy::trained_input_size(config_json);
+    const auto opened = sfvo::experiment::open_checkpoint_on_sequence(
+        args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),
+        args["sequence"].as<std::string>(), /*dense_ground_truth=*/false);
+    auto network = opened.network;
+    const auto& sequence = opened.sequence;
+    const auto& pairs = *opened.pairs;
+    const int64_t height = opened.height, width = opened.width;
     auto solver_options = network->solver()->options();
     solver_options.iterations = K;
     solver_options.record_history = true;
     sfvo::PnpSolver solver(solver_options);
 
-    std::shared_ptr<const sfvo::dataset::StereoSequence> sequence = sfvo::dataset::open_sequence(
-        args["dataset"].as<std::string>(), args["root"].as<std::string>(), args["sequence"].as<std::string>());
-    sfvo::dataset::SampleOptions samples;
-    samples.width = static_cast<int>(width);
-    samples.height = static_cast<int>(height);
-    samples.factor = static_cast<int>(network->options().size_divisor());
-    samples.load_dense_ground_truth = false;
-    sfvo::dataset::StereoPairDataset pairs({sequence}, samples);
     size_t count = args["pairs"].as<size_t>();
     count = count == 0 ? pairs.size() : std::min(count, pairs.size());
     if (count < 2) throw sfvo::InputError(sequence->name() + ": expected at least 2 frame pairs with ground truth");

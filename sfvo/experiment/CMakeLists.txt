@@ -4,5 +4,6 @@ sfvo_add_library(sfvo_experiment
     sfvo_task.cpp
     odometry_validator.cpp
     train_experiment.cpp
-  DEPS sfvo::config sfvo::training sfvo::pipeline sfvo::model sfvo::dataset sfvo::eval sfvo::core)
+    checkpoint_on_sequence.cpp
+  DEPS sfvo::deploy sfvo::config sfvo::training sfvo::pipeline sfvo::model sfvo::dataset sfvo::eval sfvo::core)
 add_library(sfvo::experiment ALIAS sfvo_experiment)

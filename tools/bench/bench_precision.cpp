@@ -14,9 +14,8 @@
 #include "sfvo/core/error.h"
 #include "sfvo/core/timer.h"
 #include "sfvo/core/torch_compat.h"
-#include "sfvo/dataset/open_sequence.h"
 #include "sfvo/dataset/samples.h"
-#include "sfvo/deploy/export.h"
+#include "sfvo/experiment/checkpoint_on_sequence.h"
 #include "sfvo/experiment/sfvo_task.h"
 #include "sfvo/geometry/so3.h"
 #include "tools/bench/network_bench_support.h"
@@ -89,19 +88,14 @@ int run_precision(int argc, char** argv) {
   const auto device = pick_device(args["device"].as<std::string>());
   configure(device, args.count("tf32") > 0);
 
-  std::string config_json;
-  auto network = deploy::network_from_checkpoint(args["checkpoint"].as<std::string>(), &config_json, iterations);
+  const auto opened = experiment::open_checkpoint_on_sequence(
+      args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),
+      args["sequence"].as<std::string>(), /*dense_ground_truth=*/false, iterations);
+  auto network = opened.network;
   network->to(device);
-  network->eval();
-  const auto [height, width] = deploy::trained_input_size(config_json);
-  std::shared_ptr<const dataset::StereoSequence> sequence = dataset::open_sequence(
-      args["dataset"].as<std::string>(), args["root"].as<std::string>(), args["sequence"].as<std::string>());
-  dataset::SampleOptions samples;
-  samples.width = static_cast<int>(width);
-  samples.height = static_cast<int>(height);
-  samples.factor = static_cast<int>(network->options().size_divisor());
-  samples.load_dense_ground_truth = false;
-  dataset::StereoPairDataset pairs({sequence}, samples);
+  const auto& sequence = opened.sequence;
+  const auto& pairs = *opened.pairs;
+  const int64_t height = opened.height, width = opened.width;
   const size_t count = pairs_asked == 0 ? pairs.size() : std::min<size_t>(pairs_asked, pairs.size());
   if (count < 1) throw InputError(sequence->name() + ": expected at least 1 frame pair, got none");
 
