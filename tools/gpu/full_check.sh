@@ -31,7 +31,7 @@ if ! cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
 fi
 echo "build ok"
 if [ "${SFVO_FULL_TESTS:-1}" != 0 ]; then
-  timeout 240 ctest --test-dir "$build" -j 8 --timeout 200 --output-on-failure >"$out/ctest.log" 2>&1 || true
+  timeout 170 ctest --test-dir "$build" -j 12 --timeout 150 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*|Timeout" "$out/ctest.log" | head -20 || true
   # Whether a failure under -j 8 is the test's or the concurrency's: the failed ones again, alone.

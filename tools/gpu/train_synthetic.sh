@@ -4,7 +4,10 @@
 # come back), the log and the loss plot in ${OUT:-.device/out}. Builds first (tools/gpu/full_check.sh
 # with no tests and no benchmarks) when build-gpu-full/ has no sfvo_train.
 #
-#   SFVO_TRAIN_SECONDS=420 bash tools/gpu/train_synthetic.sh configs/synthetic_small_long.json
+#   SFVO_TRAIN_SECONDS=420 bash tools/gpu/train_synthetic.sh configs/synthetic_small_long.json [--set KEY=VALUE ...]
+#
+# Arguments after the config go to sfvo_train (e.g. --set training.output_dir=...); SFVO_BUILD_DIR
+# picks another build (default build-gpu-full), so that the same script runs a long CPU run here.
 #
 # The data: sequences 00..NN of the config's first training root plus its validation sequence,
 # KITTI layout at the config's sample size, seed 101 + index, every third sequence with two moving
@@ -13,6 +16,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 config=$1
+shift
 out=${OUT:-.device/out}
 build=${SFVO_BUILD_DIR:-build-gpu-full}
 mkdir -p "$out"
@@ -20,9 +24,12 @@ if [ ! -x "$build/train/sfvo_train" ]; then
   SFVO_FULL_TESTS=0 SFVO_STAGES=none bash tools/gpu/full_check.sh >"$out/build_stage.txt" 2>&1 || true
   tail -3 "$out/build_stage.txt"
 fi
-read -r root width height output_dir sequences < <(python3 - "$config" <<'PY'
+read -r root width height output_dir sequences < <(python3 - "$config" "$@" <<'PY'
 import json, sys
 c = json.load(open(sys.argv[1]))
+for item in sys.argv[2:]:  # --set training.output_dir=... overrides, as sfvo_train applies them
+    if "=" in item and item.startswith("training.output_dir="):
+        c["training"]["output_dir"] = item.split("=", 1)[1]
 train, validation = c["data"]["train"][0], c["data"]["validation"][0]
 names = sorted(set(train["sequences"]) | set(validation["sequences"]))
 s = c["data"]["samples"]
@@ -42,7 +49,7 @@ wait
 echo "rendered ${#names[@]} sequences into $root in $(( $(date +%s) - start )) s"
 # SIGINT makes sfvo_train write its checkpoint and stop (exit 130).
 status=0
-timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" >"$out/train_stdout.txt" 2>&1 || status=$?
+timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "$@" >"$out/train_stdout.txt" 2>&1 || status=$?
 echo "sfvo_train exit $status after $(( $(date +%s) - start )) s"
 tail -5 "$out/train_stdout.txt"
 cp "$output_dir"/train_log.jsonl "$output_dir"/config.json "$out/" 2>/dev/null || true
