@@ -1,4 +1,6 @@
-// The CUDA paths (fused attention on LibTorch >= 2.0, autocast) against the CPU reference.
+// The CUDA paths (fused attention on LibTorch >= 2.0, autocast) against the official outputs and the
+// CPU reference. Inputs are the fixture's real images: on random noise the correlation softmax is
+// nearly flat, and operation order alone moves its expectation by more than any stated tolerance.
 #include <catch2/catch.hpp>
 
 #include "sfvo/checkpoint/load_into.h"
@@ -10,51 +12,95 @@
 
 namespace {
 
+std::string fixture(const std::string& task, const std::string& file) {
+  return sfvo::test::shared_path("fixtures/unimatch/" + task + "/" + file);
+}
+
 sfvo::unimatch::UniMatch fixture_model(sfvo::unimatch::Task task, const torch::Device& device) {
   sfvo::unimatch::UniMatchOptions options;
   options.task = task;
   sfvo::unimatch::UniMatch model(options);
-  const auto path = sfvo::test::shared_path("fixtures/unimatch/" + sfvo::unimatch::to_string(task) + "/checkpoint.pth");
+  const auto path = fixture(sfvo::unimatch::to_string(task), "checkpoint.pth");
   sfvo::checkpoint::load_into(*model, sfvo::checkpoint::load_state_dict(path), path);
   model->eval();
   model->to(device);
   return model;
 }
 
+// The fixture's images [1, 3, H, W] in 0..255, resized to h x w, as the model of `task` takes them.
+std::pair<torch::Tensor, torch::Tensor> model_inputs(sfvo::unimatch::Task task, int64_t h, int64_t w) {
+  const auto name = sfvo::unimatch::to_string(task);
+  auto prepare = [&](const std::string& file) {
+    auto image = sfvo::read_npy(fixture(name, file)).to(torch::kFloat32);
+    if (image.size(2) != h || image.size(3) != w) {
+      image = torch::nn::functional::interpolate(
+          image, torch::nn::functional::InterpolateFuncOptions().size(std::vector<int64_t>{h, w}).mode(torch::kBilinear).align_corners(false));
+    }
+    return task == sfvo::unimatch::Task::kStereo ? sfvo::unimatch::normalize_imagenet(image) : image;
+  };
+  return {prepare("image0.npy"), prepare("image1.npy")};
+}
+
+sfvo::unimatch::MatchRequest request_for(sfvo::unimatch::Task task) {
+  sfvo::unimatch::MatchRequest request;
+  request.bidirectional = task == sfvo::unimatch::Task::kFlow;
+  return request;
+}
+
 }  // namespace
 
-TEST_CASE("the CUDA model matches the CPU model on both tasks", "[model][unimatch][cuda]") {
+TEST_CASE("on CUDA the model reproduces the official outputs of both tasks", "[model][unimatch][cuda]") {
   if (!sfvo::test::cuda_or_skip()) return;
   at::globalContext().setAllowTF32CuDNN(false);
   at::globalContext().setAllowTF32CuBLAS(false);
   torch::NoGradGuard no_grad;
   const torch::Device cuda(torch::kCUDA, 0);
   for (const auto task : {sfvo::unimatch::Task::kFlow, sfvo::unimatch::Task::kStereo}) {
-    for (auto [h, w] : std::vector<std::pair<int64_t, int64_t>>{{64, 96}, {96, 160}}) {
-      CAPTURE(sfvo::unimatch::to_string(task), h, w);
-      torch::manual_seed(5);
-      auto a = torch::rand({1, 3, h, w}) * 255, b = torch::rand({1, 3, h, w}) * 255;
-      if (task == sfvo::unimatch::Task::kStereo) {
-        a = sfvo::unimatch::normalize_imagenet(a);
-        b = sfvo::unimatch::normalize_imagenet(b);
-      }
-      sfvo::unimatch::MatchRequest request;
-      request.bidirectional = task == sfvo::unimatch::Task::kFlow;
-      auto cpu_model = fixture_model(task, torch::kCPU);
-      auto cuda_model = fixture_model(task, cuda);
-      const auto ref = cpu_model->forward(a, b, request);
-      const auto out = cuda_model->forward(a.to(cuda), b.to(cuda), request);
-      CHECK(sfvo::test::max_abs_diff(out.feature0, ref.feature0) < 1e-3);
-      CHECK(sfvo::test::max_abs_diff(out.matching, ref.matching) < 1e-3);
-      CHECK(sfvo::test::max_abs_diff(out.propagated, ref.propagated) < 1e-3);
-      CHECK(sfvo::test::max_abs_diff(out.full_res, ref.full_res) < 1e-2);
-      {
-        sfvo::compat::CudaAutocastGuard autocast(torch::kBFloat16);
-        const auto low = cuda_model->forward(a.to(cuda), b.to(cuda), request);
-        CHECK(torch::isfinite(low.full_res).all().item<bool>());
-        CHECK(low.propagated.scalar_type() == torch::kFloat32);  // coordinates stay float32
-        WARN("bf16 autocast: max |1/8 output - fp32| = " << sfvo::test::max_abs_diff(low.propagated, ref.propagated));
-      }
-    }
+    const auto name = sfvo::unimatch::to_string(task);
+    CAPTURE(name);
+    auto model = fixture_model(task, cuda);
+    const auto a = sfvo::read_npy(fixture(name, "model_input0.npy")).to(torch::kFloat32);
+    const auto b = sfvo::read_npy(fixture(name, "model_input1.npy")).to(torch::kFloat32);
+    const auto out = model->forward(a.to(cuda), b.to(cuda), request_for(task));
+    const double matching = sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(fixture(name, "matching_1_8.npy")));
+    const double propagated =
+        sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(fixture(name, "propagated_1_8.npy")));
+    const auto full_res = task == sfvo::unimatch::Task::kStereo ? out.full_res.squeeze(1) : out.full_res;
+    const double full = sfvo::test::max_abs_diff(full_res, sfvo::read_npy(fixture(name, "final_full_res.npy")));
+    INFO("max |CUDA - official|: matching " << matching << ", propagated " << propagated << ", full " << full);
+    CHECK(matching < 1e-3);
+    CHECK(propagated < 1e-3);
+    CHECK(full < 1e-2);
+  }
+}
+
+TEST_CASE("the CUDA model matches the CPU model at a larger size, and bf16 stays finite", "[model][unimatch][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  at::globalContext().setAllowTF32CuDNN(false);
+  at::globalContext().setAllowTF32CuBLAS(false);
+  torch::NoGradGuard no_grad;
+  const torch::Device cuda(torch::kCUDA, 0);
+  for (const auto task : {sfvo::unimatch::Task::kFlow, sfvo::unimatch::Task::kStereo}) {
+    CAPTURE(sfvo::unimatch::to_string(task));
+    const auto [a, b] = model_inputs(task, 96, 160);
+    auto cpu_model = fixture_model(task, torch::kCPU);
+    auto cuda_model = fixture_model(task, cuda);
+    const auto ref = cpu_model->forward(a, b, request_for(task));
+    const auto out = cuda_model->forward(a.to(cuda), b.to(cuda), request_for(task));
+    const double feature = sfvo::test::max_abs_diff(out.feature0, ref.feature0);
+    const double matching = sfvo::test::max_abs_diff(out.matching, ref.matching);
+    const double propagated = sfvo::test::max_abs_diff(out.propagated, ref.propagated);
+    const double full = sfvo::test::max_abs_diff(out.full_res, ref.full_res);
+    INFO("max |CUDA - CPU|: features " << feature << ", matching " << matching << ", propagated " << propagated
+                                       << ", full " << full);
+    CHECK(feature < 1e-3);
+    CHECK(matching < 1e-3);
+    CHECK(propagated < 1e-3);
+    CHECK(full < 1e-2);
+    sfvo::compat::CudaAutocastGuard autocast(torch::kBFloat16);
+    const auto low = cuda_model->forward(a.to(cuda), b.to(cuda), request_for(task));
+    CHECK(torch::isfinite(low.full_res).all().item<bool>());
+    CHECK(low.propagated.scalar_type() == torch::kFloat32);  // coordinates stay float32
+    WARN("bf16 autocast: max |1/8 output - fp32| = " << sfvo::test::max_abs_diff(low.propagated, ref.propagated));
   }
 }
