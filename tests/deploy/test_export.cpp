@@ -1,6 +1,7 @@
 // TorchScript export: the traced module against the C++ network, from C++ and from Python.
 #include <catch2/catch.hpp>
 
+#include <torch/csrc/jit/ir/constants.h>
 #include <torch/script.h>
 
 #include <cstdlib>
@@ -63,7 +64,31 @@ std::string export_to_file(sfvo::model::SfvoNetwork& net, const std::string& nam
   return path;
 }
 
+// The largest tensor baked into a method's graph, in elements (sub-blocks included).
+int64_t largest_tensor_constant(const torch::jit::Block* block) {
+  int64_t largest = 0;
+  for (const auto* node : block->nodes()) {
+    if (node->kind() == c10::prim::Constant && node->output()->type()->kind() == c10::TypeKind::TensorType) {
+      largest = std::max(largest, torch::jit::toIValue(node->output())->toTensor().numel());
+    }
+    for (const auto* sub : node->blocks()) largest = std::max(largest, largest_tensor_constant(sub));
+  }
+  return largest;
+}
+
 }  // namespace
+
+TEST_CASE("an export keeps no size-dependent tensor larger than one value per 1/8 pixel", "[deploy][export]") {
+  // The shifted-window mask ([splits^2, Lw, Lw]) and the position encodings ([C, h, w]) are
+  // computed in the graph: as constants they were most of a 480x640 export's 66 MB.
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  auto loaded = torch::jit::load(export_to_file(net, "constants.pt"));
+  const int64_t eighth_pixels = (kH / 8) * (kW / 8);
+  for (const std::string method : {"forward", "stereo", "pair"}) {
+    CAPTURE(method);
+    CHECK(largest_tensor_constant(loaded.get_method(method).graph()->block()) <= eighth_pixels);
+  }
+}
 
 TEST_CASE("an exported model gives the C++ network's poses and maps on new inputs", "[deploy][export]") {
   for (const auto mode : {sfvo::PnpMode::kDecoupled, sfvo::PnpMode::kCoupled}) {

@@ -93,7 +93,7 @@ std::pair<int64_t, int64_t> python_slice(int64_t start, int64_t stop, int64_t n)
 
 }  // namespace
 
-torch::Tensor shifted_window_mask(const WindowLayout& layout, const torch::Device& device) {
+torch::Tensor shifted_window_labels(const WindowLayout& layout) {
   const int64_t h = layout.height, w = layout.width, wh = layout.window_h(), ww = layout.window_w();
   const int64_t sh = wh / 2, sw = ww / 2;
   // Region labels of upstream's generate_shift_window_attn_mask, including its Python slice
@@ -114,9 +114,16 @@ torch::Tensor shifted_window_mask(const WindowLayout& layout, const torch::Devic
   }
   WindowLayout unshifted = layout;
   unshifted.shifted = false;
-  const auto windows = unshifted.partition(labels.view({1, h * w, 1})).squeeze(2);  // [K*K, Lw]
-  const auto diff = windows.unsqueeze(1) - windows.unsqueeze(2);                      // [K*K, Lw, Lw]
-  return torch::where(diff != 0, torch::full({}, -100.0f), torch::zeros({})).to(device);
+  return unshifted.partition(labels.view({1, h * w, 1})).squeeze(2);  // [K*K, Lw]
+}
+
+torch::Tensor shifted_window_mask_from_labels(const torch::Tensor& labels) {
+  const auto different = labels.unsqueeze(1) != labels.unsqueeze(2);  // [K*K, Lw, Lw]
+  return different.to(torch::kFloat32) * -100.0f;
+}
+
+torch::Tensor shifted_window_mask(const WindowLayout& layout, const torch::Device& device) {
+  return shifted_window_mask_from_labels(shifted_window_labels(layout).to(device));
 }
 
 }  // namespace sfvo::unimatch

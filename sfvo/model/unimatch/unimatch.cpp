@@ -1,5 +1,7 @@
 #include "sfvo/model/unimatch/unimatch.h"
 
+#include <torch/csrc/jit/frontend/tracer.h>
+
 #include "sfvo/model/unimatch/matching.h"
 #include "sfvo/model/unimatch/position.h"
 #include "sfvo/model/unimatch/upsampler.h"
@@ -31,6 +33,10 @@ UniMatchImpl::UniMatchImpl(const UniMatchOptions& options) : options_(options) {
 }
 
 torch::Tensor UniMatchImpl::position_encoding(int64_t h, int64_t w, const torch::Device& device) {
+  // A trace records the encoding's computation (a few small ops) rather than a cached constant.
+  if (torch::jit::tracer::isTracing()) {
+    return windowed_position_encoding(options_.feature_channels, h, w, options_.attn_splits, device);
+  }
   const auto key = std::make_tuple(h, w, static_cast<int>(device.type()), static_cast<int>(device.index()));
   auto found = position_cache_.find(key);
   if (found != position_cache_.end()) return found->second;
