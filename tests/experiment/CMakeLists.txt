@@ -5,9 +5,10 @@ sfvo_add_test(test_experiment
     ../dataset/synth_fixture.cpp
     ../model/sfvo_test_scene.cpp
   DEPS sfvo::experiment sfvo::config sfvo::dataset sfvo::model nlohmann_json::nlohmann_json)
-if(TARGET sfvo_train AND TARGET sfvo_synth AND TARGET sfvo_export)
+if(TARGET sfvo_train AND TARGET sfvo_synth AND TARGET sfvo_export AND TARGET sfvo_strip_checkpoint)
   add_test(NAME sfvo_train_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sfvo_train_cli.sh $<TARGET_FILE:sfvo_train>
-           $<TARGET_FILE:sfvo_synth> ${PROJECT_SOURCE_DIR}/configs $<TARGET_FILE:sfvo_export> $<TARGET_FILE:sfvo_infer>)
+           $<TARGET_FILE:sfvo_synth> ${PROJECT_SOURCE_DIR}/configs $<TARGET_FILE:sfvo_export> $<TARGET_FILE:sfvo_infer>
+           $<TARGET_FILE:sfvo_strip_checkpoint>)
   set_tests_properties(sfvo_train_cli PROPERTIES
     ENVIRONMENT "SFVO_LAUNCHER=${PROJECT_SOURCE_DIR}/tools/launch_distributed.sh")
 endif()

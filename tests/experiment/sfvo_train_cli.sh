@@ -2,9 +2,9 @@
 # sfvo_train from the shell on configs/synthetic.json (shrunk by --set): a run writes its files,
 # a resumed run continues it with the losses of an uninterrupted run, the exported model runs in
 # sfvo_infer, bad input exits 2 with one line naming the key or file.
-# Usage: sfvo_train_cli.sh SFVO_TRAIN SFVO_SYNTH CONFIG_DIR SFVO_EXPORT SFVO_INFER
+# Usage: sfvo_train_cli.sh SFVO_TRAIN SFVO_SYNTH CONFIG_DIR SFVO_EXPORT SFVO_INFER SFVO_STRIP_CHECKPOINT
 set -u
-train="$1"; synth="$2"; configs="$3"; export_bin="$4"; infer="$5"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+train="$1"; synth="$2"; configs="$3"; export_bin="$4"; infer="$5"; strip="$6"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 expect_code() {  # expect_code CODE ARGS...: runs sfvo_train, checks the exit code (and one stderr line for 2)
   local want="$1"; shift
@@ -43,6 +43,19 @@ totals() { grep -o '"type":"train".*"total":[^,]*' "$1" | sed 's/.*"total"://'; 
   --health "$tmp/health.csv" --save-confidence "$tmp/conf" --no-progress >"$tmp/infer.out" 2>&1 || fail "sfvo_infer: $(cat "$tmp/infer.out")"
 [ "$(wc -l <"$tmp/traj.txt")" = 5 ] || fail "expected 5 poses from sfvo_infer"
 [ -s "$tmp/conf/000000.png" ] || fail "no confidence overlay"
+
+# The stripped checkpoint (weights and config only) is under half the size, exports the same model
+# (the same trajectory to the last digit) and cannot resume the run.
+"$strip" --checkpoint "$tmp/run/checkpoint.pt" --out "$tmp/slim.pt" >/dev/null || fail "sfvo_strip_checkpoint"
+[ "$(stat -c %s "$tmp/slim.pt")" -lt "$(( $(stat -c %s "$tmp/run/checkpoint.pt") / 2 ))" ] || fail "stripped checkpoint not smaller"
+"$export_bin" --checkpoint "$tmp/slim.pt" --out "$tmp/model_slim.pt" --iterations 10 >/dev/null || fail "sfvo_export of the stripped checkpoint"
+"$infer" --model "$tmp/model_slim.pt" --dataset kitti-color --root "$tmp/data" --sequence 00 --out "$tmp/traj_slim.txt" \
+  --no-progress >/dev/null 2>&1 || fail "sfvo_infer on the stripped checkpoint's export"
+cmp -s "$tmp/traj.txt" "$tmp/traj_slim.txt" || fail "the stripped checkpoint's model gives another trajectory"
+expect_code 2 "${small[@]}" --set training.epochs=2 --resume "$tmp/slim.pt"
+grep -q "optimizer" "$tmp/stderr" || fail "resume from a stripped checkpoint does not say what is missing: $(cat "$tmp/stderr")"
+"$strip" --checkpoint "$tmp/missing.pt" --out "$tmp/x.pt" 2>"$tmp/stderr" && fail "stripping a missing file succeeded"
+grep -q "missing.pt" "$tmp/stderr" || fail "missing checkpoint not named: $(cat "$tmp/stderr")"
 
 # Self-supervised fine-tuning from the run's checkpoint with the backbone frozen (no poses used).
 expect_code 0 "${small[@]}" --set training.epochs=1 --set loss.supervision=self --set training.freeze=backbone \

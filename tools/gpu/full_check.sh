@@ -6,7 +6,7 @@
 # CUDA graphs), train, match and, with UNIMATCH_SRC set to a checkout of the official code, the
 # official Python UniMatch on the same card. If the full build fails it says why and falls back to
 # tools/gpu/solver_check.sh (no OpenCV). Output goes to ${OUT:-.device/out}.
-# SFVO_FULL_TESTS=0 skips CTest (a benchmark-only lease); SFVO_STAGES (comma-separated, default
+# SFVO_FULL_TESTS=0 skips the tests (a benchmark-only lease), =cuda runs only the [cuda] cases; SFVO_STAGES (comma-separated, default
 # all) picks the benchmark stages, so that one lease can be split over calls of 10 minutes.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -30,13 +30,16 @@ if ! cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   exec bash tools/gpu/solver_check.sh
 fi
 echo "build ok"
-if [ "${SFVO_FULL_TESTS:-1}" != 0 ]; then
+tests=${SFVO_FULL_TESTS:-1}
+if [ "$tests" = 1 ]; then
   timeout 170 ctest --test-dir "$build" -j 12 --timeout 150 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*|Timeout" "$out/ctest.log" | head -20 || true
   # Whether a failure under -j 8 is the test's or the concurrency's: the failed ones again, alone.
   timeout 120 ctest --test-dir "$build" --rerun-failed --timeout 100 --output-on-failure >"$out/ctest_rerun.log" 2>&1 || true
   echo "-- failed ones rerun one at a time:"; tail -4 "$out/ctest_rerun.log"
+fi
+if [ "$tests" != 0 ]; then
   # A failing [cuda] case must not end the script before the benchmarks (set -e, pipefail).
   for t in solver model deploy training; do
     if [ -x "$build/tests/$t/test_$t" ]; then
