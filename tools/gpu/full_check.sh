@@ -32,7 +32,8 @@ fi
 echo "build ok"
 tests=${SFVO_FULL_TESTS:-1}
 if [ "$tests" = 1 ]; then
-  timeout 170 ctest --test-dir "$build" -j 12 --timeout 150 --output-on-failure >"$out/ctest.log" 2>&1 || true
+  # 12 test processes with one OpenMP thread per core each would run 192 threads on 16 cores.
+  OMP_NUM_THREADS=2 timeout 170 ctest --test-dir "$build" -j 12 --timeout 150 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*|Timeout" "$out/ctest.log" | head -20 || true
   # Whether a failure under -j 8 is the test's or the concurrency's: the failed ones again, alone.
