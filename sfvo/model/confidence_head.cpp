@@ -1,7 +1,5 @@
 #include "sfvo/model/confidence_head.h"
 
-#include <torch/csrc/jit/frontend/tracer.h>
-
 #include <sstream>
 #include <stdexcept>
 
@@ -121,15 +119,7 @@ torch::Tensor ConfidenceHeadImpl::tokens_of(const FrameEvidence& frame) {
 }
 
 torch::Tensor ConfidenceHeadImpl::position_encoding(int64_t h, int64_t w, const torch::Device& device) {
-  // A trace records the encoding's computation (a few small ops) rather than a cached constant.
-  if (torch::jit::tracer::isTracing()) return unimatch::sine_position_encoding(options_.d_model, h, w, device);
-  const auto key = std::make_tuple(h, w, static_cast<int>(device.type()), static_cast<int>(device.index()));
-  const auto found = position_cache_.find(key);
-  if (found != position_cache_.end()) return found->second;
-  if (position_cache_.size() >= 16) position_cache_.clear();  // bounded: sizes change rarely
-  const auto position = unimatch::sine_position_encoding(options_.d_model, h, w, device);
-  position_cache_.emplace(key, position);
-  return position;
+  return position_cache_.get(h, w, device, [&] { return unimatch::sine_position_encoding(options_.d_model, h, w, device); });
 }
 
 torch::Tensor ConfidenceHeadImpl::depth_prior(const FrameEvidence& frame) const {

@@ -3,8 +3,8 @@
 #include <torch/torch.h>
 
 #include <cstdint>
-#include <map>
-#include <tuple>
+
+#include "sfvo/model/unimatch/size_keyed_cache.h"
 
 namespace sfvo::model {
 
@@ -100,7 +100,7 @@ class ConfidenceHeadImpl : public torch::nn::Module {
 
   ConfidenceHeadOptions options_;
   int64_t maps_;
-  std::map<std::tuple<int64_t, int64_t, int, int>, torch::Tensor> position_cache_;
+  unimatch::SizeKeyedCache position_cache_;
   torch::nn::Sequential fuse{nullptr};
   torch::nn::ModuleList encoder{nullptr}, decoder{nullptr};
   torch::nn::Linear forward_out{nullptr}, backward_out{nullptr};

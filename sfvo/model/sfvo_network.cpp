@@ -3,7 +3,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "sfvo/core/full_precision_scope.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/geometry/projection.h"
 
@@ -109,9 +108,8 @@ PnpProblem pnp_problem(const SfvoOutput& out) {
     c.points = d.points;
     c.bearings = d.bearings;
     c.mask = d.valid;
-    // [B, h*w], in the points' dtype: under autocast the head's weights come out bf16/fp16.
-    c.rotation_weights = w_rotation.flatten(1).to(d.points.scalar_type());
-    if (w_translation.defined()) c.translation_weights = w_translation.flatten(1).to(d.points.scalar_type());
+    c.rotation_weights = w_rotation.flatten(1);  // [B, h*w]
+    if (w_translation.defined()) c.translation_weights = w_translation.flatten(1);
     return c;
   };
   PnpProblem problem;
@@ -199,11 +197,8 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   stage_done("confidence");
 
   if (!in.solve) return out;
-  {
-    FullPrecisionScope full_precision;
-    const auto problem = pnp_problem(out);
-    out.pose = solver_->forward(problem, in.R_init, in.t_init);
-  }
+  const auto problem = pnp_problem(out);
+  out.pose = solver_->forward(problem, in.R_init, in.t_init);
   stage_done("pnp");
   return out;
 }

@@ -91,8 +91,7 @@ std::pair<int64_t, int64_t> python_slice(int64_t start, int64_t stop, int64_t n)
   return {s, std::max(s, e)};
 }
 
-}  // namespace
-
+// The region label of each position of each shifted window, [splits^2, Lw] float32 on the CPU.
 torch::Tensor shifted_window_labels(const WindowLayout& layout) {
   const int64_t h = layout.height, w = layout.width, wh = layout.window_h(), ww = layout.window_w();
   const int64_t sh = wh / 2, sw = ww / 2;
@@ -117,10 +116,13 @@ torch::Tensor shifted_window_labels(const WindowLayout& layout) {
   return unshifted.partition(labels.view({1, h * w, 1})).squeeze(2);  // [K*K, Lw]
 }
 
+// -100 where two positions of a window lie in different regions: [G, Lw] -> [G, Lw, Lw].
 torch::Tensor shifted_window_mask_from_labels(const torch::Tensor& labels) {
-  const auto different = labels.unsqueeze(1) != labels.unsqueeze(2);  // [K*K, Lw, Lw]
+  const auto different = labels.unsqueeze(1) != labels.unsqueeze(2);
   return different.to(torch::kFloat32) * -100.0f;
 }
+
+}  // namespace
 
 torch::Tensor shifted_window_mask(const WindowLayout& layout, const torch::Device& device) {
   return shifted_window_mask_from_labels(shifted_window_labels(layout).to(device));

@@ -42,15 +42,8 @@ struct WindowLayout {
 
 /// Additive mask (0 or -100, as upstream) that keeps shifted windows from attending across the
 /// wrap-around seams. Shapes: returns [splits^2, Lw, Lw], Lw = window_h * window_w, float32.
-/// = shifted_window_mask_from_labels(shifted_window_labels(layout).to(device)).
+/// Built on the device from the H*W region labels of the windows, so that a traced model stores
+/// those labels and computes the mask, rather than storing the Lw^2 mask itself.
 torch::Tensor shifted_window_mask(const WindowLayout& layout, const torch::Device& device);
-
-/// The region label of each position of each shifted window, [splits^2, Lw] float32 on the CPU:
-/// the mask's whole information in H*W numbers (a traced model keeps these, not the Lw^2 mask).
-torch::Tensor shifted_window_labels(const WindowLayout& layout);
-
-/// The additive mask of the labels: -100 where two positions of a window lie in different regions.
-/// Shapes: [G, Lw] -> [G, Lw, Lw], on the labels' device.
-torch::Tensor shifted_window_mask_from_labels(const torch::Tensor& labels);
 
 }  // namespace sfvo::unimatch

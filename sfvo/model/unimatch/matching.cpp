@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "sfvo/model/unimatch/attention.h"
-#include "sfvo/core/full_precision_scope.h"
+#include "sfvo/model/unimatch/precision.h"
 
 namespace sfvo::unimatch {
 namespace {

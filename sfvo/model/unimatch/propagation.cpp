@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "sfvo/model/unimatch/attention.h"
-#include "sfvo/core/full_precision_scope.h"
+#include "sfvo/model/unimatch/precision.h"
 
 namespace sfvo::unimatch {
 

@@ -1,7 +1,5 @@
 #include "sfvo/model/unimatch/transformer.h"
 
-#include <torch/csrc/jit/frontend/tracer.h>
-
 namespace sfvo::unimatch {
 
 TransformerLayerImpl::TransformerLayerImpl(int64_t d_model, bool no_ffn, int64_t ffn_dim_expansion) {
@@ -100,21 +98,11 @@ FeatureTransformerImpl::Output FeatureTransformerImpl::forward(const torch::Tens
   AttentionSpec shifted = plain;
   if (windowed) {
     shifted.layout.shifted = true;
-    const std::vector<int64_t> key = {h, w, splits, static_cast<int64_t>(feature0.device().type()),
-                                      feature0.device().index()};
-    if (torch::jit::tracer::isTracing()) {
-      // A trace would store the cached [splits^2, Lw, Lw] mask as a constant (23 MB at 480x640):
-      // record its computation from the H*W labels instead.
-      shifted.shift_mask =
-          shifted_window_mask_from_labels(shifted_window_labels(shifted.layout).to(feature0.device()))
-              .to(feature0.scalar_type());
-    } else {
-      if (key != cached_mask_key_) {
-        cached_mask_ = shifted_window_mask(shifted.layout, feature0.device());
-        cached_mask_key_ = key;
-      }
-      shifted.shift_mask = cached_mask_.to(feature0.scalar_type());
-    }
+    // Traced, the mask is computed from the H*W region labels (shifted_window_mask), not stored.
+    shifted.shift_mask = mask_cache_
+                             .get(h, w, feature0.device(),
+                                  [&] { return shifted_window_mask(shifted.layout, feature0.device()); })
+                             .to(feature0.scalar_type());
   }
   AttentionSpec row;  // stereo cross attention: full attention along each row
   row.kind = AttentionKind::kFull1d;

@@ -6,6 +6,7 @@
 
 #include "sfvo/model/unimatch/attention.h"
 #include "sfvo/model/unimatch/options.h"
+#include "sfvo/model/unimatch/size_keyed_cache.h"
 
 namespace sfvo::unimatch {
 
@@ -76,9 +77,7 @@ class FeatureTransformerImpl : public torch::nn::Module {
   UniMatchOptions options_;
   torch::nn::ModuleList layers{nullptr};
   std::vector<TransformerBlock> blocks_;
-  // Shift masks depend only on the grid size: built once per size and device.
-  torch::Tensor cached_mask_;
-  std::vector<int64_t> cached_mask_key_;
+  SizeKeyedCache mask_cache_;  // shift masks depend only on the grid size
 };
 TORCH_MODULE(FeatureTransformer);
 

@@ -1,7 +1,5 @@
 #include "sfvo/model/unimatch/unimatch.h"
 
-#include <torch/csrc/jit/frontend/tracer.h>
-
 #include "sfvo/model/unimatch/matching.h"
 #include "sfvo/model/unimatch/position.h"
 #include "sfvo/model/unimatch/upsampler.h"
@@ -33,17 +31,9 @@ UniMatchImpl::UniMatchImpl(const UniMatchOptions& options) : options_(options) {
 }
 
 torch::Tensor UniMatchImpl::position_encoding(int64_t h, int64_t w, const torch::Device& device) {
-  // A trace records the encoding's computation (a few small ops) rather than a cached constant.
-  if (torch::jit::tracer::isTracing()) {
+  return position_cache_.get(h, w, device, [&] {
     return windowed_position_encoding(options_.feature_channels, h, w, options_.attn_splits, device);
-  }
-  const auto key = std::make_tuple(h, w, static_cast<int>(device.type()), static_cast<int>(device.index()));
-  auto found = position_cache_.find(key);
-  if (found != position_cache_.end()) return found->second;
-  if (position_cache_.size() >= 16) position_cache_.clear();  // bounded: sizes change rarely
-  auto pos = windowed_position_encoding(options_.feature_channels, h, w, options_.attn_splits, device);
-  position_cache_.emplace(key, pos);
-  return pos;
+  });
 }
 
 MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tensor& image1,

@@ -2,13 +2,12 @@
 
 #include <torch/torch.h>
 
-#include <map>
 #include <optional>
-#include <tuple>
 
 #include "sfvo/model/unimatch/backbone.h"
 #include "sfvo/model/unimatch/options.h"
 #include "sfvo/model/unimatch/propagation.h"
+#include "sfvo/model/unimatch/size_keyed_cache.h"
 #include "sfvo/model/unimatch/transformer.h"
 
 namespace sfvo::unimatch {
@@ -56,7 +55,7 @@ class UniMatchImpl : public torch::nn::Module {
   FeatureTransformer transformer{nullptr};
   SelfAttnPropagation feature_flow_attn{nullptr};
   torch::nn::Sequential upsampler{nullptr};
-  std::map<std::tuple<int64_t, int64_t, int, int>, torch::Tensor> position_cache_;
+  SizeKeyedCache position_cache_;
 };
 TORCH_MODULE(UniMatch);
 

@@ -2,15 +2,14 @@
 
 #include <c10/core/impl/LocalDispatchKeySet.h>
 
-namespace sfvo {
+namespace sfvo::unimatch {
 
 /// Runs ops in their inputs' dtype for the scope's lifetime, with autocast off. Used where an
 /// expectation over pixel coordinates (softmax probabilities @ positions) is formed: under bf16
-/// autocast the result would be rounded to bf16, whose spacing is 0.5 at coordinates of 128..256;
-/// and around the PnP solver, whose 3x3 sums over thousands of points must not be bf16 products.
+/// autocast the result would be rounded to bf16, whose spacing is 0.5 at coordinates of 128..256.
 class FullPrecisionScope {
  private:
   c10::impl::ExcludeDispatchKeyGuard no_autocast_{c10::autocast_dispatch_keyset};
 };
 
-}  // namespace sfvo
+}  // namespace sfvo::unimatch
