@@ -1,7 +1,9 @@
 // sfvo_convergence: the PnP error of a trained SFVO checkpoint against the number of solver
 // iterations, on a sequence with ground-truth poses: from the identity, and warm-started from the
 // previous pair's motion as the odometry runs it. Prints the median errors per iteration and where
-// each start settles; writes them as CSV and as a PNG figure.
+// each start settles; writes them as CSV and as a PNG figure. --oracle=flow|disparity|both swaps
+// the network's fields for the ground truth (sfvo_synth data), so that a pose error can be put
+// down to the flow, the disparity, or the confidence weights and the solver.
 #include <cxxopts.hpp>
 #include <torch/torch.h>
 
@@ -16,6 +18,7 @@
 #include "sfvo/dataset/samples.h"
 #include "sfvo/eval/line_chart.h"
 #include "sfvo/experiment/checkpoint_on_sequence.h"
+#include "sfvo/experiment/reduced_ground_truth.h"
 #include "sfvo/experiment/sfvo_task.h"
 #include "sfvo/geometry/so3.h"
 
@@ -59,6 +62,9 @@ int main(int argc, char** argv) {
       ("sequence", "sequence name", cxxopts::value<std::string>()->default_value("00"))
       ("pairs", "frame pairs to use (0: all)", cxxopts::value<size_t>()->default_value("60"))
       ("iterations", "iterations K to run", cxxopts::value<int>()->default_value("30"))
+      ("oracle", "=both, =flow or =disparity: replace the network's flow, disparity or both by the ground truth (reduced to 1/8) and solve "
+                 "under the head's weights: which part a pose error comes from (sfvo_synth data)",
+       cxxopts::value<std::string>()->implicit_value("both"))
       ("csv", "CSV file to write", cxxopts::value<std::string>())
       ("plot", "PNG file to write", cxxopts::value<std::string>())
       ("h,help", "this help");
@@ -72,10 +78,12 @@ int main(int argc, char** argv) {
       throw sfvo::InputError("usage: expected --checkpoint CKPT --root DIR (see --help)");
     }
     const int K = args["iterations"].as<int>();
+    const bool oracle = args.count("oracle") > 0;
+    const auto oracle_fields = sfvo::experiment::parse_oracle_fields(oracle ? args["oracle"].as<std::string>() : "both");
     if (K < 1 || K > 1000) throw sfvo::InputError("--iterations: expected 1..1000, got " + std::to_string(K));
     const auto opened = sfvo::experiment::open_checkpoint_on_sequence(
         args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),
-        args["sequence"].as<std::string>(), /*dense_ground_truth=*/false);
+        args["sequence"].as<std::string>(), /*dense_ground_truth=*/oracle);
     auto network = opened.network;
     const auto& sequence = opened.sequence;
     const auto& pairs = *opened.pairs;
@@ -86,7 +94,9 @@ int main(int argc, char** argv) {
     sfvo::PnpSolver solver(solver_options);
 
     size_t count = args["pairs"].as<size_t>();
-    count = count == 0 ? pairs.size() : std::min(count, pairs.size());
+    // The oracle needs frame t+1's disparity: the next pair's.
+    const size_t usable = oracle ? pairs.size() - std::min<size_t>(pairs.size(), 1) : pairs.size();
+    count = count == 0 ? usable : std::min(count, usable);
     if (count < 2) throw sfvo::InputError(sequence->name() + ": expected at least 2 frame pairs with ground truth");
 
     // errors[start][iteration][pair]
@@ -98,7 +108,12 @@ int main(int argc, char** argv) {
       const auto batch = sfvo::dataset::collate({pairs.get(k, 0)});
       auto inputs = sfvo::experiment::network_inputs(batch);
       inputs.solve = false;
-      const auto out = network->forward(inputs);
+      auto out = network->forward(inputs);
+      if (oracle) {
+        const auto next = sfvo::dataset::collate({pairs.get(k + 1, 0)});
+        out.correspondences = sfvo::experiment::oracle_correspondences(out, batch, next, oracle_fields,
+                                                                       network->options().min_disparity);
+      }
       const auto problem = sfvo::model::pnp_problem(out);
       const auto T = batch.T_next_cur.to(torch::kFloat64);
       const auto R_true = T.narrow(1, 0, 3).narrow(2, 0, 3), t_true = T.narrow(1, 0, 3).select(2, 3);
@@ -117,9 +132,10 @@ int main(int argc, char** argv) {
       t_previous = from_identity.t_next_cur;
     }
     const Curve curves[2] = {median_curve(rot[0], trans[0]), median_curve(rot[1], trans[1])};
-    std::printf("sfvo_convergence: %s, %zu pairs at %ldx%ld, %s solver; median errors after each iteration\n",
+    std::printf("sfvo_convergence: %s, %zu pairs at %ldx%ld, %s solver%s; median errors after each iteration\n",
                 sequence->name().c_str(), count, static_cast<long>(width), static_cast<long>(height),
-                sfvo::to_string(solver_options.mode).c_str());
+                sfvo::to_string(solver_options.mode).c_str(),
+                oracle ? (", ground-truth " + args["oracle"].as<std::string>() + " (oracle) under the head's weights").c_str() : "");
     std::printf("%4s  %14s %14s  %14s %14s\n", "K", "identity t [m]", "R [deg]", "warm t [m]", "R [deg]");
     for (int i = 0; i < K; ++i) {
       std::printf("%4d  %14.5f %14.4f  %14.5f %14.4f\n", i + 1, curves[0].translation_m[i], curves[0].rotation_deg[i],
