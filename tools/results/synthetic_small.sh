@@ -29,5 +29,10 @@ SFVO_RESULTS_FRAMES=${SFVO_RESULTS_FRAMES:-60} bash tools/results/evaluate.sh "$
 # The held-out dynamic sequence of evaluate.sh (seed 9002).
 "$build/tools/sfvo_convergence" --checkpoint "$sfvo" --root "$out/eval/data/kitti_dynamic" --sequence 00 \
   --pairs 59 --iterations 30 --csv "$docs/convergence.csv" --plot "$docs/convergence.png" | tee "$docs/convergence.txt"
+# The same head and solver on the ground-truth disparity and flow (reduced to 1/8), static sequence:
+# the solver's own convergence under the learned weights, whatever the correspondences' error.
+"$build/tools/sfvo_convergence" --checkpoint "$sfvo" --root "$out/eval/data/kitti_static" --sequence 00 \
+  --pairs 0 --iterations 30 --oracle=both --csv "$docs/convergence_oracle.csv" --plot "$docs/convergence_oracle.png" |
+  tee "$docs/convergence_oracle.txt"
 "$build/tools/sfvo_confidence_maps" --checkpoint "$sfvo" --root "$out/eval/data/kitti_dynamic" --sequence 00 \
   --pairs 59 --frame 30 --plot "$docs/confidence.png" --json "$docs/confidence.json" | tee "$docs/confidence.txt"
