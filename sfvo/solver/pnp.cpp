@@ -276,8 +276,10 @@ PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tenso
         const auto c = safe_normalize(bwd->points - t.unsqueeze(1));
         H = H + torch::bmm((c * bwd->rotation_weights.unsqueeze(-1)).transpose(1, 2), bwd->a);
       }
-      const bool sync_free = options_.wahba == WahbaMethod::kQuaternion ||
-                             (options_.wahba == WahbaMethod::kAuto && H.is_cuda());
+      // The quaternion's many small kernels cost more than the SVD's synchronisation unless the whole
+      // solve is captured as a CUDA graph (H100, B = 1: 2.9 against 1.4 ms per iteration; 0.53 as
+      // a graph), so auto keeps the SVD and graph capture asks for the quaternion.
+      const bool sync_free = options_.wahba == WahbaMethod::kQuaternion;
       const auto rotation = sync_free ? procrustes_rotation_quaternion(H) : procrustes_rotation(H);
       R = rotation.R;
       const auto& s = rotation.singular_values;  // [B, 3]

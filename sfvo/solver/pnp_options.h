@@ -12,7 +12,7 @@ enum class PnpMode {
 
 /// How the Wahba rotation update is computed (the same rotation either way).
 enum class WahbaMethod {
-  kAuto,        ///< SVD on the CPU, quaternion on CUDA
+  kAuto,        ///< the SVD: faster than the quaternion on both devices unless the solve is replayed as a CUDA graph
   kSvd,         ///< LAPACK / cuSOLVER SVD; on CUDA each call synchronises the device with the host
   kQuaternion,  ///< Horn's quaternion by repeated squaring: small batched products, no synchronisation
 };

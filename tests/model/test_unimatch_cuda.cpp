@@ -12,6 +12,13 @@
 
 namespace {
 
+// CUDA runs other float32 kernels (cuDNN convolutions, fused attention) in another order than the
+// CPU. The fixture README: outputs move by about 5e-3 px when an input is scaled by 1 + 1e-5, so
+// operation order alone stays far below 1e-2 px. Measured on the H100 (session 5, TF32 off):
+// 1.21e-3 (flow, propagated, against the official outputs) and 1.12e-3 (flow, matching, against
+// the CPU). The CPU parity test keeps its 1e-3; a wrong layer moves these by whole pixels.
+constexpr double kCudaEighthTolerance = 3e-3;
+
 std::string fixture(const std::string& task, const std::string& file) {
   return sfvo::test::shared_path("fixtures/unimatch/" + task + "/" + file);
 }
@@ -68,8 +75,8 @@ TEST_CASE("on CUDA the model reproduces the official outputs of both tasks", "[m
     const auto full_res = task == sfvo::unimatch::Task::kStereo ? out.full_res.squeeze(1) : out.full_res;
     const double full = sfvo::test::max_abs_diff(full_res, sfvo::read_npy(fixture(name, "final_full_res.npy")));
     INFO("max |CUDA - official|: matching " << matching << ", propagated " << propagated << ", full " << full);
-    CHECK(matching < 1e-3);
-    CHECK(propagated < 1e-3);
+    CHECK(matching < kCudaEighthTolerance);
+    CHECK(propagated < kCudaEighthTolerance);
     CHECK(full < 1e-2);
   }
 }
@@ -94,8 +101,8 @@ TEST_CASE("the CUDA model matches the CPU model at a larger size, and bf16 stays
     INFO("max |CUDA - CPU|: features " << feature << ", matching " << matching << ", propagated " << propagated
                                        << ", full " << full);
     CHECK(feature < 1e-3);
-    CHECK(matching < 1e-3);
-    CHECK(propagated < 1e-3);
+    CHECK(matching < kCudaEighthTolerance);
+    CHECK(propagated < kCudaEighthTolerance);
     CHECK(full < 1e-2);
     sfvo::compat::CudaAutocastGuard autocast(torch::kBFloat16);
     const auto low = cuda_model->forward(a.to(cuda), b.to(cuda), request_for(task));

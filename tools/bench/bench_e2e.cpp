@@ -212,12 +212,20 @@ int run_e2e(int argc, char** argv) {
   // Graph captures last: a capture that fails can leave the CUDA generator in capture mode, which
   // would fail every later row of the run.
   if (args.count("cuda-graph") && device.is_cuda()) {
+    // The SVD synchronises with the host and cannot be captured: the graph runs the quaternion
+    // update (the same weights: same seed and options otherwise).
+    PnpOptions graph_solver = solver;
+    if (graph_solver.wahba == WahbaMethod::kAuto) graph_solver.wahba = WahbaMethod::kQuaternion;
+    torch::manual_seed(0);
+    model::SfvoNetwork graph_network(model::SfvoNetworkOptions{}, graph_solver);
+    graph_network->to(device);
+    graph_network->eval();
     for (const auto& size : parse_sizes(args["sizes"].as<std::string>())) {
       const auto frames = make_frames(size, args["frames"].as<int64_t>(), device);
       for (const auto& precision : split(args["precisions"].as<std::string>())) {
         with_precision(precision, [&] {
           const auto graph =
-              time_cuda_graph_step(network, frames.left, frames.right, frames.intrinsics, frames.baseline, warmup, iters);
+              time_cuda_graph_step(graph_network, frames.left, frames.right, frames.intrinsics, frames.baseline, warmup, iters);
           if (graph.error.empty()) {
             print_row("graph", size, precision, {graph.ms_per_frame, graph.peak_mib, {}}, device);
           } else {

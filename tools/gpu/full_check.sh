@@ -60,8 +60,8 @@ stage() {
 stage bench_matmul 30 "$bench" matmul
 stage bench_pnp 60 "$bench" pnp --repeats 50
 stage bench_e2e ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph
-# Before and after the sync-free rotation update (auto = quaternion on CUDA).
-stage bench_e2e_svd 60 "$bench" e2e --tf32 --precisions fp32 --wahba svd --no-export
+# The sync-free quaternion rotation update without a graph (auto is the SVD).
+stage bench_e2e_quaternion 60 "$bench" e2e --tf32 --precisions fp32 --wahba quaternion --no-export
 stage bench_sfvo 60 "$bench" sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
 stage bench_train ${SFVO_TRAIN_LIMIT:-150} "$bench" train --tf32 --sizes 320x640,352x1216 --batches 4,8 --iters 3 --warmup 1
 stage bench_match_tf32 60 "$bench" match --devices cuda --tf32
