@@ -57,8 +57,8 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   const auto target = sfvo::loss::reduce_field(batch.disparity, batch.disparity_valid, 8);
   const double epe = sfvo::loss::end_point_error(disparity, target.values, target.valid).item<double>();
   CAPTURE(path, epe);
-  // Measured on this pair: 0.94 (the shipped model), 5.08 (the untrained network of its config,
-  // exported the same way).
-  CHECK(epe < 2.0);
+  // Measured on this pair: 0.22 (the shipped model of session 5), 0.94 (session 3's), 5.08 (the
+  // untrained network of its config, exported the same way).
+  CHECK(epe < 0.5);
   CHECK(torch::isfinite(out[1].toTensor()).all().item<bool>());
 }
