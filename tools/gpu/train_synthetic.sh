@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # On the GPU machine, one call: renders the sfvo_synth training data a config names and trains it
 # for at most a wall-clock budget, then leaves the checkpoint (in 6 MB pieces: a larger file does not
-# come back), the log and the loss plot in ${OUT:-.device/out}. Builds first (tools/gpu/full_check.sh
+# come back) and run_files.tar (log, config, loss plot, stdout, checksum) in ${OUT:-.device/out}.
+# Join with `cat checkpoint.pt.part-* > checkpoint.pt` and check against checkpoint.sha256. Builds first (tools/gpu/full_check.sh
 # with no tests and no benchmarks) when build-gpu-full/ has no sfvo_train.
 #
 #   SFVO_TRAIN_SECONDS=420 bash tools/gpu/train_synthetic.sh configs/synthetic_small_long.json [--set KEY=VALUE ...]
@@ -52,10 +53,14 @@ status=0
 timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "$@" >"$out/train_stdout.txt" 2>&1 || status=$?
 echo "sfvo_train exit $status after $(( $(date +%s) - start )) s"
 tail -5 "$out/train_stdout.txt"
-cp "$output_dir"/train_log.jsonl "$output_dir"/config.json "$out/" 2>/dev/null || true
-cp "$output_dir"/*.png "$out/" 2>/dev/null || true
+# At most 8 files come back from a call: the log, config, plot, stdout and checksum go in one tar,
+# beside the checkpoint's pieces (6 for a full checkpoint of the small config).
 if [ -f "$output_dir/checkpoint.pt" ]; then
-  sha256sum "$output_dir/checkpoint.pt" >"$out/checkpoint.sha256"
+  sha256sum "$output_dir/checkpoint.pt" >"$output_dir/checkpoint.sha256"
   split -b 6M "$output_dir/checkpoint.pt" "$out/checkpoint.pt.part-"
 fi
+mkdir -p "$output_dir"
+mv "$out/train_stdout.txt" "$output_dir/train_stdout.txt"
+tar -C "$output_dir" -cf "$out/run_files.tar" --ignore-failed-read \
+  train_log.jsonl config.json loss.png train_stdout.txt checkpoint.sha256 2>/dev/null || true
 ls -la "$out"
