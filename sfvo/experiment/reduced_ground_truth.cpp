@@ -30,8 +30,7 @@ ReducedFields reduce(const dataset::StereoPairBatch& pair, const dataset::Stereo
           loss::reduce_field(pair.flow_bw, pair.flow_bw_valid, factor)};
 }
 
-// A field as the network would give it (where the ground truth is undefined, any finite value:
-// the validity mask drops it).
+// A network field kept as it is: defined at every pixel (the geometry's own checks still apply).
 loss::ReducedField as_given(const torch::Tensor& values) {
   return {values, torch::ones({values.size(0), 1, values.size(2), values.size(3)}, values.options().dtype(torch::kBool))};
 }
