@@ -29,7 +29,25 @@ if(TARGET torch_cuda OR TORCH_CUDA_LIBRARIES)
 else()
   set(SFVO_TORCH_HAS_CUDA OFF)
 endif()
-message(STATUS "sfvo: LibTorch ${Torch_VERSION}, CUDA build: ${SFVO_TORCH_HAS_CUDA}")
+
+# The fused solver's CUDA kernel (sfvo/solver/fused_pnp_cuda.cu) where LibTorch has CUDA and nvcc
+# is there; without it the solver runs on CUDA through tensor ops (slower at small batches).
+option(SFVO_ENABLE_CUDA_KERNELS "Compile the project's own CUDA kernels when a CUDA LibTorch and nvcc are found" ON)
+set(SFVO_CUDA_KERNELS OFF)
+if(SFVO_TORCH_HAS_CUDA AND SFVO_ENABLE_CUDA_KERNELS)
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 80 90)  # A100, H100 / H200
+    endif()
+    # One CUDA runtime in the process: the shared one, as LibTorch's.
+    set(CMAKE_CUDA_RUNTIME_LIBRARY Shared)
+    enable_language(CUDA)
+    set(SFVO_CUDA_KERNELS ON)
+  endif()
+endif()
+message(STATUS "sfvo: LibTorch ${Torch_VERSION}, CUDA build: ${SFVO_TORCH_HAS_CUDA}, own CUDA kernels: ${SFVO_CUDA_KERNELS}")
 
 # One precompiled header for the LibTorch headers, built once and reused by every target: a
 # LibTorch translation unit takes tens of seconds on CI's two cores without it.

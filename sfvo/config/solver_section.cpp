@@ -11,6 +11,9 @@ void read_section(JsonObject& in, PnpOptions& out) {
   in.read("condition_tolerance", out.condition_tolerance);
   in.read_choice("wahba", out.wahba,
                  {{"auto", WahbaMethod::kAuto}, {"svd", WahbaMethod::kSvd}, {"quaternion", WahbaMethod::kQuaternion}});
+  in.read_choice("implementation", out.implementation,
+                 {{"auto", PnpImplementation::kAuto}, {"tensor", PnpImplementation::kTensor},
+                  {"fused", PnpImplementation::kFused}});
   in.read("record_history", out.record_history);
 }
 
@@ -23,6 +26,7 @@ Json write_section(const PnpOptions& o) {
   j["rank_tolerance"] = o.rank_tolerance;
   j["condition_tolerance"] = o.condition_tolerance;
   j["wahba"] = to_string(o.wahba);
+  j["implementation"] = to_string(o.implementation);
   j["record_history"] = o.record_history;
   return j;
 }

@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "sfvo/geometry/so3.h"
+#include "sfvo/solver/fused_pnp.h"
 #include "sfvo/solver/procrustes.h"
 
 namespace sfvo {
@@ -151,13 +152,19 @@ TranslationStep solve_translation(const Direction* fwd, const Direction* bwd, co
   return TranslationStep{t, healthy};
 }
 
-torch::Tensor check_init(const torch::Tensor& value, std::vector<int64_t> shape, const torch::Tensor& identity,
-                         const torch::TensorOptions& like, const char* name) {
-  if (!value.defined()) return identity;
+void check_init_argument(const torch::Tensor& value, const std::vector<int64_t>& shape, const torch::TensorOptions& like,
+                         const char* name) {
+  if (!value.defined()) return;
   TORCH_CHECK(value.sizes() == torch::IntArrayRef(shape), "PnpSolver: expected ", name, " of shape ",
               torch::IntArrayRef(shape), ", got ", value.sizes());
   TORCH_CHECK(value.device() == like.device() && value.scalar_type() == like.dtype(), "PnpSolver: expected ", name,
               " as ", like.dtype(), " on ", like.device(), ", got ", value.scalar_type(), " on ", value.device());
+}
+
+torch::Tensor check_init(const torch::Tensor& value, std::vector<int64_t> shape, const torch::Tensor& identity,
+                         const torch::TensorOptions& like, const char* name) {
+  if (!value.defined()) return identity;
+  check_init_argument(value, shape, like, name);
   // A non-finite warm start would poison every iteration: fall back to identity for that problem.
   const auto finite = torch::isfinite(value).flatten(1).all(1).view(shape.size() == 3 ? std::vector<int64_t>{-1, 1, 1}
                                                                                         : std::vector<int64_t>{-1, 1});
@@ -221,6 +228,18 @@ GaussNewtonStep coupled_step(const Direction* fwd, const Direction* bwd, const t
 
 PnpSolverImpl::PnpSolverImpl(const PnpOptions& options) : options_(options) { options_.validate(); }
 
+bool PnpSolverImpl::use_fused_solve(const PnpProblem& problem, const torch::Tensor& R_init,
+                                    const torch::Tensor& t_init) const {
+  if (options_.implementation == PnpImplementation::kTensor || options_.mode != PnpMode::kDecoupled ||
+      options_.record_history) {
+    return false;
+  }
+  const auto& first = problem.forward.defined() ? problem.forward : problem.backward;
+  // auto keeps the CPU on the tensor path: there the fused loop is no faster (docs/solver.md).
+  if (options_.implementation == PnpImplementation::kAuto && !first.points.is_cuda()) return false;
+  return fused_solver_applies(problem, R_init, t_init);
+}
+
 PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init) {
   TORCH_CHECK(problem.forward.defined() || problem.backward.defined(),
               "PnpSolver: expected forward or backward correspondences, got neither");
@@ -234,6 +253,11 @@ PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tenso
   const bool coupled = options_.mode == PnpMode::kCoupled;
   if (problem.forward.defined()) check_correspondences(problem.forward, "forward", B, options, coupled);
   if (problem.backward.defined()) check_correspondences(problem.backward, "backward", B, options, coupled);
+  if (use_fused_solve(problem, R_init, t_init)) {
+    check_init_argument(R_init, {B, 3, 3}, options, "R_init");
+    check_init_argument(t_init, {B, 3}, options, "t_init");
+    return solve_fused(problem, R_init, t_init, options_);
+  }
 
   Direction fwd_storage, bwd_storage;
   const Direction* fwd = nullptr;

@@ -61,6 +61,9 @@ class PnpSolverImpl : public torch::nn::Module {
 
   const PnpOptions& options() const { return options_; }
 
+  /// Whether forward() takes the fused solve (PnpOptions::implementation) for these arguments.
+  bool use_fused_solve(const PnpProblem& problem, const torch::Tensor& R_init = {}, const torch::Tensor& t_init = {}) const;
+
  private:
   PnpOptions options_;
 };

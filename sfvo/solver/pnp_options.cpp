@@ -12,6 +12,22 @@ PnpMode pnp_mode_from_string(const std::string& name) {
 
 std::string to_string(PnpMode mode) { return mode == PnpMode::kDecoupled ? "decoupled" : "coupled"; }
 
+PnpImplementation pnp_implementation_from_string(const std::string& name) {
+  if (name == "auto") return PnpImplementation::kAuto;
+  if (name == "tensor") return PnpImplementation::kTensor;
+  if (name == "fused") return PnpImplementation::kFused;
+  throw std::invalid_argument("solver.implementation: expected \"auto\", \"tensor\" or \"fused\", got \"" + name +
+                              "\"");
+}
+
+std::string to_string(PnpImplementation implementation) {
+  switch (implementation) {
+    case PnpImplementation::kTensor: return "tensor";
+    case PnpImplementation::kFused: return "fused";
+    default: return "auto";
+  }
+}
+
 WahbaMethod wahba_method_from_string(const std::string& name) {
   if (name == "auto") return WahbaMethod::kAuto;
   if (name == "svd") return WahbaMethod::kSvd;

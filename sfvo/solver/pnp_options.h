@@ -17,6 +17,16 @@ enum class WahbaMethod {
   kQuaternion,  ///< Horn's quaternion by repeated squaring: small batched products, no synchronisation
 };
 
+/// Which code runs a solve (the same arithmetic, results within float rounding; tests compare them).
+enum class PnpImplementation {
+  kAuto,    ///< fused on CUDA where no gradient is needed (inference), tensor otherwise
+  kTensor,  ///< LibTorch tensor ops, differentiable (training and every CPU solve under auto)
+  kFused,   ///< fused wherever no gradient is needed, the host loop on the CPU included; tensor otherwise
+};
+
+PnpImplementation pnp_implementation_from_string(const std::string& name);  ///< "auto" | "tensor" | "fused"
+std::string to_string(PnpImplementation implementation);
+
 WahbaMethod wahba_method_from_string(const std::string& name);  ///< "auto" | "svd" | "quaternion"
 std::string to_string(WahbaMethod method);
 
@@ -37,6 +47,9 @@ struct PnpOptions {
   /// Translation is unobservable (invalid) when det(A) / (tr(A)/3)^3 falls below this.
   double condition_tolerance = 1e-6;
   WahbaMethod wahba = WahbaMethod::kAuto;
+  /// The fused solve (one CUDA kernel for all K iterations, fused_pnp.h) runs the decoupled mode
+  /// without gradient or history; everything else takes the tensor path.
+  PnpImplementation implementation = PnpImplementation::kAuto;
   /// Keep (R, t) after every iteration in PnpSolution::history (convergence studies).
   bool record_history = false;
 

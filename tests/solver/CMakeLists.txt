@@ -1,4 +1,5 @@
 set(_solver_tests
+  test_fused_pnp.cpp
   test_pnp_recovery.cpp
   test_pnp_degenerate.cpp
   test_pnp_gradients.cpp

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "sfvo/core/timer.h"
+#include "sfvo/solver/fused_pnp.h"
 #include "tools/bench/cuda_graph_step.h"
 #include "tools/bench/network_bench_support.h"
 
@@ -117,6 +118,7 @@ int run_e2e(int argc, char** argv) {
       ("device", "cpu, cuda or auto", cxxopts::value<std::string>()->default_value("auto"))
       ("iterations", "solver iterations K (warm-started)", cxxopts::value<int>()->default_value("20"))
       ("wahba", "rotation update: auto, svd or quaternion", cxxopts::value<std::string>()->default_value("auto"))
+      ("solver", "solver implementation: auto (fused on CUDA), tensor or fused", cxxopts::value<std::string>()->default_value("auto"))
       ("frames", "distinct frames the sequence cycles through", cxxopts::value<int64_t>()->default_value("6"))
       ("warmup", "untimed frames", cxxopts::value<int>()->default_value("5"))
       ("iters", "timed frames", cxxopts::value<int>()->default_value("30"))
@@ -134,12 +136,19 @@ int run_e2e(int argc, char** argv) {
   const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
   if (warmup < 0 || iters < 1) throw InputError("expected --warmup >= 0 and --iters >= 1");
   if (args["frames"].as<int64_t>() < 2) throw InputError("expected --frames >= 2");
-  std::printf("sfvo_bench e2e: LibTorch %s, %s, TF32 %s, K = %d, Wahba %s, stereo once per frame, warm-started\n",
-              compat::torch_version().c_str(), device.str().c_str(), args.count("tf32") ? "on" : "off",
-              args["iterations"].as<int>(), args["wahba"].as<std::string>().c_str());
   PnpOptions solver;
   solver.iterations = args["iterations"].as<int>();
-  solver.wahba = wahba_method_from_string(args["wahba"].as<std::string>());
+  try {
+    solver.wahba = wahba_method_from_string(args["wahba"].as<std::string>());
+    solver.implementation = pnp_implementation_from_string(args["solver"].as<std::string>());
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());
+  }
+  std::printf("sfvo_bench e2e: LibTorch %s, %s, TF32 %s, K = %d, Wahba %s, solver %s (fused CUDA kernel %s), "
+              "stereo once per frame, warm-started\n",
+              compat::torch_version().c_str(), device.str().c_str(), args.count("tf32") ? "on" : "off",
+              args["iterations"].as<int>(), args["wahba"].as<std::string>().c_str(),
+              args["solver"].as<std::string>().c_str(), fused_solver_has_cuda_kernel() ? "built" : "not built");
   torch::manual_seed(0);
   model::SfvoNetwork network(model::SfvoNetworkOptions{}, solver);
   network->to(device);
@@ -212,8 +221,9 @@ int run_e2e(int argc, char** argv) {
   // Graph captures last: a capture that fails can leave the CUDA generator in capture mode, which
   // would fail every later row of the run.
   if (args.count("cuda-graph") && device.is_cuda()) {
-    // The SVD synchronises with the host and cannot be captured: the graph runs the quaternion
-    // update (the same weights: same seed and options otherwise).
+    // The SVD synchronises with the host and cannot be captured: where the tensor path runs (no
+    // fused kernel, or --solver tensor) the graph takes the quaternion update (the same weights:
+    // same seed and options otherwise).
     PnpOptions graph_solver = solver;
     if (graph_solver.wahba == WahbaMethod::kAuto) graph_solver.wahba = WahbaMethod::kQuaternion;
     torch::manual_seed(0);

@@ -16,6 +16,7 @@
 #include "sfvo/core/error.h"
 #include "sfvo/core/timer.h"
 #include "sfvo/core/torch_compat.h"
+#include "sfvo/solver/fused_pnp.h"
 #include "sfvo/solver/synthetic_problem.h"
 #include "tools/bench/benchmarks.h"
 #include "tools/bench/cuda_graph_step.h"
@@ -81,8 +82,9 @@ int run_pnp(int argc, char** argv) {
       "repeats", "timed solves per configuration (median reported)", cxxopts::value<int>()->default_value("20"))(
       "height", "feature map height (1/8 of the image)", cxxopts::value<int>()->default_value("60"))(
       "width", "feature map width (1/8 of the image)", cxxopts::value<int>()->default_value("80"))(
-      "wahba", "rotation updates to time: svd, quaternion (comma-separated)",
-      cxxopts::value<std::string>()->default_value("svd,quaternion"))("h,help", "usage");
+      "wahba", "rotation updates of the tensor path to time: svd, quaternion (comma-separated)",
+      cxxopts::value<std::string>()->default_value("svd,quaternion"))(
+      "no-fused", "leave out the fused solve (one kernel on CUDA, a host loop on the CPU)")("h,help", "usage");
   const auto args = parser.parse(argc, argv);
   if (args.count("help")) {
     std::printf("%s\n", parser.help().c_str());
@@ -112,12 +114,31 @@ int run_pnp(int argc, char** argv) {
       throw InputError(std::string("--wahba: ") + e.what());
     }
   }
+  struct Variant {
+    std::string label;
+    PnpOptions options;
+  };
+  std::vector<Variant> variants;
+  for (const auto method : methods) {
+    PnpOptions options;
+    options.iterations = iterations;
+    options.wahba = method;
+    options.implementation = PnpImplementation::kTensor;
+    variants.push_back({to_string(method), options});
+  }
+  if (!args.count("no-fused")) {
+    PnpOptions options;
+    options.iterations = iterations;
+    options.implementation = PnpImplementation::kFused;
+    variants.push_back({"fused", options});
+  }
   for (const auto& device : devices) {
-    for (const auto method : methods) {
-      PnpOptions options;
-      options.iterations = iterations;
-      options.wahba = method;
-      PnpSolver solver(options);
+    for (const auto& variant : variants) {
+      if (variant.label == "fused" && device.is_cuda() && !fused_solver_has_cuda_kernel()) {
+        std::printf("cuda   fused      (this build has no CUDA kernel: configure with nvcc and a CUDA LibTorch)\n");
+        continue;
+      }
+      PnpSolver solver(variant.options);
       for (auto dtype : {torch::kFloat32, torch::kFloat64}) {
         for (int64_t batch : {1, 8}) {
           torch::manual_seed(1);
@@ -127,7 +148,7 @@ int run_pnp(int argc, char** argv) {
           const auto problem = to_device(make_problem(spec).problem, device, dtype);
           torch::NoGradGuard no_grad;
           const double seconds = median_seconds([&] { solver->forward(problem); }, device, 3, repeats);
-          std::printf("%-6s %-10s %-8s %3lld %14.4f %14.3f\n", device.is_cuda() ? "cuda" : "cpu", to_string(method).c_str(),
+          std::printf("%-6s %-10s %-8s %3lld %14.4f %14.3f\n", device.is_cuda() ? "cuda" : "cpu", variant.label.c_str(),
                       dtype == torch::kFloat32 ? "float32" : "float64", static_cast<long long>(batch),
                       1e3 * seconds / iterations, 1e3 * seconds);
         }

@@ -26,7 +26,9 @@ if [ -z "${SFVO_GPU_LEAN:-}" ]; then
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*" "$out/ctest.log" | head -20 || true
 elif [ "${SFVO_GPU_LEAN}" = 2 ]; then
-  ./build-gpu/tests/solver/test_solver 2>&1 | tail -2
+  ./build-gpu/tests/solver/test_solver >"$out/test_solver.log" 2>&1 || true
+  tail -2 "$out/test_solver.log"
+  grep -B3 -A12 "FAILED" "$out/test_solver.log" | head -80 || true
 else
   ./build-gpu/tests/solver/test_solver 2>&1 | tail -2
   ./build-gpu/tests/model/test_model "[sfvo],[objective],[parity]" 2>&1 | tail -2
@@ -40,9 +42,10 @@ stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@
 stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul
 stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
+  # The solver's implementations side by side: auto (the fused kernel) against the tensor path.
+  stage bench_e2e 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph
+  stage bench_e2e_tensor 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --solver tensor
   stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
-  stage bench_e2e 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph
-  stage bench_train 90 ./build-gpu/tools/bench/sfvo_bench train --tf32 --sizes 320x640 --batches 4 --iters 3 --warmup 1
   exit 0
 fi
 stage bench_sfvo 90 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --precisions fp32,bf16

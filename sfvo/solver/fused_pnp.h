@@ -1,0 +1,23 @@
+#pragma once
+
+#include <torch/torch.h>
+
+#include "sfvo/solver/pnp.h"
+
+namespace sfvo {
+
+/// True when this build carries the fused solver's CUDA kernel (a CUDA LibTorch and nvcc).
+bool fused_solver_has_cuda_kernel();
+
+/// Whether solve_fused can take this problem: decoupled weights, float32 or float64, on the CPU
+/// or (with the kernel) CUDA, and no input that needs a gradient while grad mode is on.
+bool fused_solver_applies(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init);
+
+/// PnpSolver's decoupled solve without autograd: on CUDA one kernel launch for all K iterations
+/// (a thread block per problem, float64 sums, nothing synchronises with the host, so a CUDA graph
+/// can capture it), on the CPU the same arithmetic as a loop per problem. The caller (PnpSolver)
+/// has checked shapes, dtypes and devices. Invalid problems return the warm start, as PnpSolver.
+PnpSolution solve_fused(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init,
+                        const PnpOptions& options);
+
+}  // namespace sfvo
