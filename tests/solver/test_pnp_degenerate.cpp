@@ -237,10 +237,16 @@ TEST_CASE("solver on CUDA matches the CPU", "[solver][cuda]") {
     c->rotation_weights = c->rotation_weights.cuda();
     c->translation_weights = c->translation_weights.cuda();
   }
-  sfvo::PnpSolver solver;
-  const auto cpu = solver->forward(data.problem);
-  const auto gpu = solver->forward(on_gpu);
-  CHECK(max_abs_diff(cpu.R_next_cur, gpu.R_next_cur) < 1e-9);
-  CHECK(max_abs_diff(cpu.t_next_cur, gpu.t_next_cur) < 1e-9);
-  CHECK(torch::equal(cpu.valid, gpu.valid.cpu()));
+  // auto: the fused kernel where built (fused_pnp.h), the tensor path otherwise.
+  for (auto implementation : {sfvo::PnpImplementation::kTensor, sfvo::PnpImplementation::kAuto}) {
+    INFO("solver.implementation " << sfvo::to_string(implementation));
+    sfvo::PnpOptions options;
+    options.implementation = implementation;
+    sfvo::PnpSolver solver(options);
+    const auto cpu = solver->forward(data.problem);
+    const auto gpu = solver->forward(on_gpu);
+    CHECK(max_abs_diff(cpu.R_next_cur, gpu.R_next_cur) < 1e-9);
+    CHECK(max_abs_diff(cpu.t_next_cur, gpu.t_next_cur) < 1e-9);
+    CHECK(torch::equal(cpu.valid, gpu.valid.cpu()));
+  }
 }
