@@ -234,9 +234,9 @@ bool PnpSolverImpl::use_fused_solve(const PnpProblem& problem, const torch::Tens
       options_.record_history) {
     return false;
   }
-  const auto& first = problem.forward.defined() ? problem.forward : problem.backward;
-  // auto keeps the CPU on the tensor path: there the fused loop is no faster (docs/solver.md).
-  if (options_.implementation == PnpImplementation::kAuto && !first.points.is_cuda()) return false;
+  // auto stays on the tensor path until the CUDA kernel has been run against it on a GPU (see
+  // PnpImplementation::kAuto); only an explicit request takes the fused solve.
+  if (options_.implementation == PnpImplementation::kAuto) return false;
   return fused_solver_applies(problem, R_init, t_init);
 }
 

@@ -19,8 +19,10 @@ enum class WahbaMethod {
 
 /// Which code runs a solve (the same arithmetic, results within float rounding; tests compare them).
 enum class PnpImplementation {
-  kAuto,    ///< fused on CUDA where no gradient is needed (inference), tensor otherwise
-  kTensor,  ///< LibTorch tensor ops, differentiable (training and every CPU solve under auto)
+  /// The tensor path for now. Meant to become the fused kernel for CUDA inference once the kernel has
+  /// passed its [cuda] parity test on a GPU (written and compiled, not yet run there: docs/solver.md).
+  kAuto,
+  kTensor,  ///< LibTorch tensor ops, differentiable (training, and every solve under auto for now)
   kFused,   ///< fused wherever no gradient is needed, the host loop on the CPU included; tensor otherwise
 };
 

@@ -237,8 +237,7 @@ TEST_CASE("solver on CUDA matches the CPU", "[solver][cuda]") {
     c->rotation_weights = c->rotation_weights.cuda();
     c->translation_weights = c->translation_weights.cuda();
   }
-  // auto: the fused kernel where built (fused_pnp.h), the tensor path otherwise.
-  for (auto implementation : {sfvo::PnpImplementation::kTensor, sfvo::PnpImplementation::kAuto}) {
+  for (auto implementation : {sfvo::PnpImplementation::kTensor, sfvo::PnpImplementation::kFused}) {
     INFO("solver.implementation " << sfvo::to_string(implementation));
     sfvo::PnpOptions options;
     options.implementation = implementation;

@@ -118,7 +118,7 @@ int run_e2e(int argc, char** argv) {
       ("device", "cpu, cuda or auto", cxxopts::value<std::string>()->default_value("auto"))
       ("iterations", "solver iterations K (warm-started)", cxxopts::value<int>()->default_value("20"))
       ("wahba", "rotation update: auto, svd or quaternion", cxxopts::value<std::string>()->default_value("auto"))
-      ("solver", "solver implementation: auto (fused on CUDA), tensor or fused", cxxopts::value<std::string>()->default_value("auto"))
+      ("solver", "solver implementation: auto, tensor or fused", cxxopts::value<std::string>()->default_value("auto"))
       ("frames", "distinct frames the sequence cycles through", cxxopts::value<int64_t>()->default_value("6"))
       ("warmup", "untimed frames", cxxopts::value<int>()->default_value("5"))
       ("iters", "timed frames", cxxopts::value<int>()->default_value("30"))

@@ -60,6 +60,8 @@ stage() {
 stage bench_matmul 30 "$bench" matmul
 stage bench_pnp 60 "$bench" pnp --repeats 50
 stage bench_e2e ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph
+# The fused solver kernel (solver.implementation = fused) in the same pipeline, graphs included.
+stage bench_e2e_fused 120 "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph --solver fused --no-export
 # The sync-free quaternion rotation update without a graph (auto is the SVD).
 stage bench_e2e_quaternion 60 "$bench" e2e --tf32 --precisions fp32 --wahba quaternion --no-export
 stage bench_sfvo 60 "$bench" sfvo --tf32 --sizes 480x640 --precisions fp32,bf16

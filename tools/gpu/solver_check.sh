@@ -42,9 +42,9 @@ stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@
 stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul
 stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
-  # The solver's implementations side by side: auto (the fused kernel) against the tensor path.
-  stage bench_e2e 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph
-  stage bench_e2e_tensor 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --solver tensor
+  # The solver's implementations side by side: the fused kernel against the tensor path (auto).
+  stage bench_e2e_fused 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph --solver fused
+  stage bench_e2e 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16
   stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
   exit 0
 fi
