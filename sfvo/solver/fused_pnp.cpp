@@ -107,7 +107,7 @@ bool fused_solver_applies(const PnpProblem& problem, const torch::Tensor& R_init
   if (dtype != torch::kFloat32 && dtype != torch::kFloat64) return false;
   const auto device = first.points.device();
   if (!(device.is_cpu() || (device.is_cuda() && fused_solver_has_cuda_kernel()))) return false;
-  if (torch::GradMode::is_enabled() && (needs_gradient(problem.forward) || needs_gradient(problem.backward) ||
+  if (c10::GradMode::is_enabled() && (needs_gradient(problem.forward) || needs_gradient(problem.backward) ||
                                         needs_gradient(R_init) || needs_gradient(t_init))) {
     return false;
   }
