@@ -1,6 +1,7 @@
 #include "sfvo/solver/fused_pnp.h"
 
 #include <ATen/Parallel.h>
+#include <torch/csrc/jit/frontend/tracer.h>
 
 #include "sfvo/solver/fused_pnp_core.h"
 
@@ -103,6 +104,9 @@ bool fused_solver_has_cuda_kernel() {
 bool fused_solver_applies(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init) {
   const auto& first = problem.forward.defined() ? problem.forward : problem.backward;
   if (!first.points.defined()) return false;
+  // A trace records tensor ops only: the fused solve's raw-pointer writes would leave the traced
+  // model returning uninitialised memory (sfvo_export traces the whole network, solver included).
+  if (torch::jit::tracer::isTracing()) return false;
   const auto dtype = first.points.scalar_type();
   if (dtype != torch::kFloat32 && dtype != torch::kFloat64) return false;
   const auto device = first.points.device();

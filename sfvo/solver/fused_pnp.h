@@ -10,7 +10,8 @@ namespace sfvo {
 bool fused_solver_has_cuda_kernel();
 
 /// Whether solve_fused can take this problem: decoupled weights, float32 or float64, on the CPU
-/// or (with the kernel) CUDA, and no input that needs a gradient while grad mode is on.
+/// or (with the kernel) CUDA, no input that needs a gradient while grad mode is on, and no
+/// TorchScript trace being recorded (an exported model keeps the tensor path).
 bool fused_solver_applies(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init);
 
 /// PnpSolver's decoupled solve without autograd: on CUDA one kernel launch for all K iterations

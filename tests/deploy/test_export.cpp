@@ -24,10 +24,12 @@ double relative_error(const torch::Tensor& a, const torch::Tensor& b) {
 }
 
 // A network with every weight moved off its initialisation, so that each one matters.
-sfvo::model::SfvoNetwork perturbed_network(sfvo::PnpMode mode) {
+sfvo::model::SfvoNetwork perturbed_network(sfvo::PnpMode mode,
+                                           sfvo::PnpImplementation implementation = sfvo::PnpImplementation::kAuto) {
   torch::manual_seed(21);
   sfvo::PnpOptions solver;
   solver.mode = mode;
+  solver.implementation = implementation;
   solver.iterations = 8;
   sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(), solver);
   torch::NoGradGuard no_grad;
@@ -120,6 +122,20 @@ TEST_CASE("an exported model gives the C++ network's poses and maps on new input
       }
     }
   }
+}
+
+TEST_CASE("a network set to the fused solve exports the traceable tensor path", "[deploy][export][fused]") {
+  // The fused solve writes through raw pointers, which a trace cannot record: export must take the
+  // tensor path, or the model would return the example's uninitialised output buffers.
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled, sfvo::PnpImplementation::kFused);
+  auto loaded = torch::jit::load(export_to_file(net, "fused.pt"));
+  const auto c = scene_case(33);
+  torch::NoGradGuard no_grad;
+  const auto expected = net->forward(c.inputs);  // the fused host solve
+  const auto got = loaded.forward(c.stack).toTupleRef().elements();
+  CHECK(got[2].toTensor().equal(expected.pose.valid));
+  CHECK(relative_error(got[0].toTensor(), expected.pose.R_next_cur) <= 1e-4);
+  CHECK(relative_error(got[1].toTensor(), expected.pose.t_next_cur) <= 1e-4);
 }
 
 TEST_CASE("Python's torch.jit.load runs an exported model to the same poses", "[deploy][export][python]") {
