@@ -63,21 +63,27 @@ double mean_of(const Log& log, size_t first, size_t count, const std::string& te
 
 TEST_CASE("a short CPU training run lowers the loss and the pose error on its training pairs", "[experiment][slow]") {
   auto config = tiny_experiment(sfvo::test::make_temp_dir("sfvo_train_run"));
-  config.training.epochs = 20;  // 5 pairs, 2 batches of 2 per epoch: 40 steps
-  config.training.validate_every_epochs = 20;
+  // 5 pairs, 2 batches of 2 per epoch: 60 steps. A few dozen steps on batches of 2 are a chaotic
+  // trajectory: AVX-512 and AVX2 kernels round differently and take it to different places. After
+  // 40 steps the total had fallen 10% with AVX2 kernels and risen 4% with AVX-512 ones (the
+  // confidence terms rise while the pose is learned); after 60 it falls 1.49 and 1.27 times
+  // (ATEN_CPU_CAPABILITY=avx2 DNNL_MAX_CPU_ISA=AVX2 against the default on an AVX-512 machine).
+  config.training.epochs = 30;
+  config.training.validate_every_epochs = 30;
   const auto result = sfvo::experiment::train_experiment(config);
   REQUIRE(result.status == sfvo::training::TrainStatus::kCompleted);
-  CHECK(result.steps == 40);
+  CHECK(result.steps == 60);
   const Log log = read_log(config.training.output_dir + "/train_log.jsonl");
-  REQUIRE(log.steps.size() == 40);
+  REQUIRE(log.steps.size() == 60);
   // Means over the first and the last six steps (the batches of three epochs). From random
   // weights the pose error starts far above the zero-motion error (0.655 m per frame here) and
-  // falls to it; the stereo and flow SSIM terms fall with the matching learned.
+  // falls to it; the stereo and flow SSIM terms fall with the matching learned. Measured (AVX2 /
+  // AVX-512): trans 2.10 / 2.00, rot 3.34 / 2.77, corr/stereo_t 9.1 / 4.0, corr/flow 2.0 / 1.4.
   const std::vector<std::pair<std::string, double>> factors = {
       {"trans", 1.5}, {"rot", 1.5}, {"corr/stereo_t", 1.5}, {"corr/stereo_t1", 1.5}, {"corr/flow_fwd", 1.2},
-      {"corr/flow_bwd", 1.2}, {"total", 1.02}};
+      {"corr/flow_bwd", 1.2}, {"total", 1.1}};
   for (const auto& [term, factor] : factors) {
-    const double first = mean_of(log, 0, 6, term), last = mean_of(log, 34, 6, term);
+    const double first = mean_of(log, 0, 6, term), last = mean_of(log, 54, 6, term);
     CAPTURE(term, first, last);
     CHECK(last * factor < first);
   }
@@ -89,17 +95,21 @@ TEST_CASE("a short CPU training run lowers the loss and the pose error on its tr
 TEST_CASE("the supervised correspondence stage lowers the end-point errors against the synthetic ground truth",
           "[experiment][slow]") {
   auto config = tiny_experiment(sfvo::test::make_temp_dir("sfvo_train_epe"));
-  config.training.epochs = 10;  // 20 steps
+  config.training.epochs = 20;  // 40 steps
   config.training.validate_every_epochs = 0;
   config.loss.correspondence_supervision_weight = 1.0;
+  // At the end-to-end test's 5e-4 this stage is unstable (gradient norms of 2000, then no gradient
+  // at all, one pair's flow stuck at 3.2 px), and whether it recovers depended on the CPU's kernels.
+  config.training.lr = 1e-4;
   const auto result = sfvo::experiment::train_experiment(config);
   REQUIRE(result.status == sfvo::training::TrainStatus::kCompleted);
   const Log log = read_log(config.training.output_dir + "/train_log.jsonl");
-  REQUIRE(log.steps.size() == 20);
-  // Measured on the CI-like machine: stereo 0.98 -> 0.73 px, flows 1.4 -> 0.36 and 1.2 -> 0.36 px.
+  REQUIRE(log.steps.size() == 40);
+  // Measured, first four steps over the last four (AVX2 / AVX-512 kernels): stereo 10.4 / 11.4,
+  // forward flow 4.7 / 6.4, backward flow 4.0 / 5.1 times lower.
   for (const auto& [term, factor] : std::vector<std::pair<std::string, double>>{
-           {"epe/stereo_t", 1.2}, {"epe/flow_fwd", 2.0}, {"epe/flow_bwd", 2.0}}) {
-    const double first = mean_of(log, 0, 4, term), last = mean_of(log, 16, 4, term);
+           {"epe/stereo_t", 3.0}, {"epe/flow_fwd", 2.0}, {"epe/flow_bwd", 2.0}}) {
+    const double first = mean_of(log, 0, 4, term), last = mean_of(log, 36, 4, term);
     CAPTURE(term, first, last);
     CHECK(last * factor < first);
   }
