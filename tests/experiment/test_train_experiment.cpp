@@ -98,8 +98,9 @@ TEST_CASE("the supervised correspondence stage lowers the end-point errors again
   config.training.epochs = 20;  // 40 steps
   config.training.validate_every_epochs = 0;
   config.loss.correspondence_supervision_weight = 1.0;
-  // At the end-to-end test's 5e-4 this stage is unstable (gradient norms of 2000, then no gradient
-  // at all, one pair's flow stuck at 3.2 px), and whether it recovers depended on the CPU's kernels.
+  // At the end-to-end test's 5e-4 this stage is unstable (gradient norms up to 2750; with AVX2
+  // kernels they then fell to 1e-5..1e-9 from step 20 on, one pair's flow stuck at 3.2 px), and
+  // where it ended depended on the CPU's kernels.
   config.training.lr = 1e-4;
   const auto result = sfvo::experiment::train_experiment(config);
   REQUIRE(result.status == sfvo::training::TrainStatus::kCompleted);
