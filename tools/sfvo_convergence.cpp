@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
 
     size_t count = args["pairs"].as<size_t>();
     // The oracle needs frame t+1's disparity: the next pair's.
-    const size_t usable = oracle ? pairs.size() - std::min<size_t>(pairs.size(), 1) : pairs.size();
+    const size_t usable = oracle && pairs.size() > 0 ? pairs.size() - 1 : pairs.size();
     count = count == 0 ? usable : std::min(count, usable);
     if (count < 2) throw sfvo::InputError(sequence->name() + ": expected at least 2 frame pairs with ground truth");
 

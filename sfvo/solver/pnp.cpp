@@ -230,14 +230,10 @@ PnpSolverImpl::PnpSolverImpl(const PnpOptions& options) : options_(options) { op
 
 bool PnpSolverImpl::use_fused_solve(const PnpProblem& problem, const torch::Tensor& R_init,
                                     const torch::Tensor& t_init) const {
-  if (options_.implementation == PnpImplementation::kTensor || options_.mode != PnpMode::kDecoupled ||
-      options_.record_history) {
-    return false;
-  }
-  // auto stays on the tensor path until the CUDA kernel has been run against it on a GPU (see
-  // PnpImplementation::kAuto); only an explicit request takes the fused solve.
-  if (options_.implementation == PnpImplementation::kAuto) return false;
-  return fused_solver_applies(problem, R_init, t_init);
+  // Only an explicit request takes the fused solve: auto stays on the tensor path until the CUDA
+  // kernel has been run against it on a GPU (see PnpImplementation::kAuto).
+  return options_.implementation == PnpImplementation::kFused && options_.mode == PnpMode::kDecoupled &&
+         !options_.record_history && fused_solver_applies(problem, R_init, t_init);
 }
 
 PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init) {
