@@ -4,7 +4,7 @@ include(Catch)
 # Shared test main and helpers; the fixtures folder is ../shared beside the checkout.
 get_filename_component(_sfvo_default_shared "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 set(SFVO_SHARED_DIR "${_sfvo_default_shared}" CACHE PATH "The shared fixtures folder")
-sfvo_add_library(sfvo_test_main SOURCES main.cpp support.cpp DEPS Catch2::Catch2)
+sfvo_add_library(sfvo_test_main SOURCES main.cpp support.cpp DEPS Catch2::Catch2 sfvo::core)
 target_compile_definitions(sfvo_test_main PUBLIC SFVO_SHARED_DIR="${SFVO_SHARED_DIR}")
 
 # sfvo_add_test(NAME sources... DEPS targets...): one Catch2 executable per module. On a LibTorch

@@ -2,6 +2,7 @@ sfvo_add_library(sfvo_core
   SOURCES
     atomic_file.cpp
     error.cpp
+    heap_reuse.cpp
     npy.cpp
     timer.cpp)
 add_library(sfvo::core ALIAS sfvo_core)

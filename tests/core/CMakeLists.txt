@@ -2,4 +2,5 @@ sfvo_add_test(test_core
   SOURCES
     test_npy.cpp
     test_atomic_file.cpp
+    test_heap_reuse.cpp
   DEPS sfvo::core)

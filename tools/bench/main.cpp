@@ -6,6 +6,7 @@
 #include <string>
 
 #include "sfvo/core/error.h"
+#include "sfvo/core/heap_reuse.h"
 #include "tools/bench/benchmarks.h"
 
 int main(int argc, char** argv) {
@@ -28,6 +29,8 @@ int main(int argc, char** argv) {
     return 2;
   };
   if (argc < 2) return usage();
+  // The figures are those of the programs, which all run with it (run_main).
+  sfvo::keep_freed_memory_for_reuse();
   const auto found = benchmarks.find(argv[1]);
   if (found == benchmarks.end()) return usage();
   try {

@@ -1,0 +1,22 @@
+#include "sfvo/core/heap_reuse.h"
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+namespace sfvo {
+
+bool keep_freed_memory_for_reuse() {
+#if defined(__GLIBC__)
+  // Blocks up to 1 GiB come from the heap (this also switches off glibc's dynamic threshold, which
+  // stops at 32 MiB), and the heap never shrinks: a trim threshold, however high, is crossed as soon
+  // as a frame's few freed blocks of a few hundred MB coalesce at the top, and the next frame then
+  // faults them all in again.
+  constexpr int kOneGiB = 1 << 30;
+  return mallopt(M_MMAP_THRESHOLD, kOneGiB) == 1 && mallopt(M_TRIM_THRESHOLD, -1) == 1;
+#else
+  return false;
+#endif
+}
+
+}  // namespace sfvo

@@ -1,0 +1,21 @@
+#pragma once
+
+namespace sfvo {
+
+/// Makes the C heap keep freed large blocks for reuse instead of handing them back to the kernel.
+///
+/// Why: glibc serves blocks above its mmap threshold (at most 32 MiB by default) with fresh pages
+/// and unmaps them on free, so every page of every such tensor is faulted in again on first touch.
+/// LibTorch on the CPU frees and reallocates tensors of hundreds of MiB at every layer (the
+/// confidence head's attention scores at 480x640: 4 x 4800 x 4800 floats, 368 MB), and on the
+/// project's dev machine those faults cost more than ten times the arithmetic: one encoder layer
+/// took 3.0 s with fresh pages and 0.24 s with reused ones, a 480x640 frame 45.6 s and 6.5 s
+/// (docs/benchmarks.md). The price is a resident size that stays near the peak instead of falling
+/// between frames.
+///
+/// Every program calls this through run_main, the test runner at start-up; a program embedding the
+/// library calls it once before its first large allocation. Returns false where the C library is
+/// not glibc or refuses the settings (nothing changes then).
+bool keep_freed_memory_for_reuse();
+
+}  // namespace sfvo
