@@ -1,5 +1,8 @@
 #include "sfvo/core/heap_reuse.h"
 
+#include <cstdlib>
+#include <cstring>
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -7,6 +10,8 @@
 namespace sfvo {
 
 bool keep_freed_memory_for_reuse() {
+  const char* opt_out = std::getenv("SFVO_RETURN_FREED_MEMORY");
+  if (opt_out != nullptr && std::strcmp(opt_out, "1") == 0) return false;
 #if defined(__GLIBC__)
   // Blocks up to 1 GiB come from the heap (this also switches off glibc's dynamic threshold, which
   // stops at 32 MiB), and the heap never shrinks: a trim threshold, however high, is crossed as soon

@@ -14,8 +14,9 @@ namespace sfvo {
 /// between frames.
 ///
 /// Every program calls this through run_main, the test runner at start-up; a program embedding the
-/// library calls it once before its first large allocation. Returns false where the C library is
-/// not glibc or refuses the settings (nothing changes then).
+/// library calls it once before its first large allocation. Returns false, changing nothing, where
+/// the environment has SFVO_RETURN_FREED_MEMORY=1 (for a machine short of memory), the C library is
+/// not glibc or it refuses the settings.
 bool keep_freed_memory_for_reuse();
 
 }  // namespace sfvo

@@ -28,3 +28,10 @@ TEST_CASE("a freed large block stays in the heap for the next allocation", "[cor
   CHECK_FALSE(sfvo::keep_freed_memory_for_reuse());
 #endif
 }
+
+TEST_CASE("SFVO_RETURN_FREED_MEMORY=1 leaves the heap's settings alone", "[core]") {
+  setenv("SFVO_RETURN_FREED_MEMORY", "1", 1);
+  const bool changed = sfvo::keep_freed_memory_for_reuse();
+  unsetenv("SFVO_RETURN_FREED_MEMORY");
+  CHECK_FALSE(changed);
+}
