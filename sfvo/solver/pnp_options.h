@@ -19,10 +19,11 @@ enum class WahbaMethod {
 
 /// Which code runs a solve (the same arithmetic, results within float rounding; tests compare them).
 enum class PnpImplementation {
-  /// The tensor path for now. Meant to become the fused kernel for CUDA inference once the kernel has
-  /// passed its [cuda] parity test on a GPU (written and compiled, not yet run there: docs/solver.md).
+  /// The fused CUDA kernel for inference on CUDA (where it applies, as for kFused; 0.05 against
+  /// 1.8 ms per iteration on an H200, docs/solver.md); the tensor path on the CPU, so that CPU
+  /// inference stays equal to the traced (exported) model, which always records the tensor path.
   kAuto,
-  kTensor,  ///< LibTorch tensor ops, differentiable (training, and every solve under auto for now)
+  kTensor,  ///< LibTorch tensor ops, differentiable (training, and CPU solves under auto)
   kFused,   ///< fused wherever no gradient is needed, the host loop on the CPU included; tensor otherwise
 };
 

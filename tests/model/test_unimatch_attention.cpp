@@ -82,3 +82,42 @@ TEST_CASE("the windowed position encoding repeats one window's sine encoding", "
   CHECK(pos[1][1][0].item<float>() == Approx(std::cos(2.0 / 4 * 2 * M_PI)).margin(1e-5));
   CHECK(pos[64][0][2].item<float>() == Approx(std::sin(3.0 / 6 * 2 * M_PI)).margin(1e-5));
 }
+
+TEST_CASE("blockwise attention equals the whole-matrix attention, masked and not", "[model][attention]") {
+  torch::manual_seed(3);
+  const WindowLayout layout{6, 10, 2, true};  // 4 windows of 15 tokens
+  const auto mask = sfvo::unimatch::shifted_window_mask(layout, torch::kCPU).to(torch::kFloat64);
+  const auto q = torch::randn({8, 15, 8}, torch::kFloat64);  // 2 images x 4 windows
+  const auto k = torch::randn({8, 15, 8}, torch::kFloat64);
+  const auto v = torch::randn({8, 15, 8}, torch::kFloat64);
+  torch::Tensor whole_masked, whole_plain;
+  {
+    // With a gradient the whole matrix is used: the reference here.
+    const auto qg = q.clone().requires_grad_(true);
+    whole_masked = sfvo::unimatch::single_head_attention(qg, k, v, mask).detach();
+    whole_plain = sfvo::unimatch::single_head_attention(qg, k, v).detach();
+  }
+  const int64_t row_bytes = 8 * 15 * 8;  // N * Lk * sizeof(double)
+  for (int64_t rows : {1, 4, 7, 15, 40}) {  // 4 and 7 leave a short last block
+    CAPTURE(rows);
+    const auto masked = sfvo::unimatch::blockwise_attention(q, k, v, mask, rows * row_bytes);
+    const auto plain = sfvo::unimatch::blockwise_attention(q, k, v, {}, rows * row_bytes);
+    REQUIRE(masked.sizes() == whole_masked.sizes());
+    CHECK(sfvo::test::max_abs_diff(masked, whole_masked) < 1e-12);
+    CHECK(sfvo::test::max_abs_diff(plain, whole_plain) < 1e-12);
+  }
+  // The mask matters here, so a block that took the wrong mask rows would show.
+  CHECK(sfvo::test::max_abs_diff(whole_masked, whole_plain) > 1e-3);
+}
+
+TEST_CASE("attention without a gradient (blockwise on the CPU) matches the attention with one", "[model][attention]") {
+  torch::manual_seed(4);
+  // 4 x 1500 x 1500 float32 scores = 36 MB, above the inference block size.
+  const auto q = torch::randn({4, 1500, 16});
+  const auto k = torch::randn({4, 1500, 16});
+  const auto v = torch::randn({4, 1500, 16});
+  REQUIRE(4 * 1500 * 1500 * 4 > sfvo::unimatch::kInferenceScoreBlockBytes);
+  const auto with_grad = sfvo::unimatch::single_head_attention(q.clone().requires_grad_(true), k, v).detach();
+  torch::NoGradGuard no_grad;
+  CHECK(sfvo::test::max_abs_diff(sfvo::unimatch::single_head_attention(q, k, v), with_grad) < 1e-5);
+}

@@ -183,7 +183,7 @@ TEST_CASE("the fused solve serves inference only: gradients, history and the cou
   {
     torch::NoGradGuard no_grad;
     CHECK(fused->use_fused_solve(data.problem));
-    CHECK_FALSE(solver_with(PnpImplementation::kAuto)->use_fused_solve(data.problem));  // auto: tensor for now
+    CHECK_FALSE(solver_with(PnpImplementation::kAuto)->use_fused_solve(data.problem));  // auto: tensor on the CPU
     CHECK_FALSE(solver_with(PnpImplementation::kTensor)->use_fused_solve(data.problem));
     PnpOptions history;
     history.implementation = PnpImplementation::kFused;
@@ -225,6 +225,9 @@ TEST_CASE("the fused CUDA kernel matches the host loop and the tensor solver", "
     const auto R_init = data.R_init.to(dtype), t_init = data.t_init.to(dtype);
     const auto host = fused->forward(problem_cpu, R_init, t_init);
     REQUIRE(fused->use_fused_solve(problem_gpu, R_init.to(cuda), t_init.to(cuda)));
+    // auto takes the kernel on CUDA; the tensor request does not.
+    CHECK(solver_with(PnpImplementation::kAuto)->use_fused_solve(problem_gpu, R_init.to(cuda), t_init.to(cuda)));
+    CHECK_FALSE(tensor->use_fused_solve(problem_gpu, R_init.to(cuda), t_init.to(cuda)));
     const auto kernel = fused->forward(problem_gpu, R_init.to(cuda), t_init.to(cuda));
     const auto reference = tensor->forward(problem_gpu, R_init.to(cuda), t_init.to(cuda));
     const double same_sums = dtype == torch::kFloat64 ? 1e-10 : 1e-6;  // only the order of the sums differs

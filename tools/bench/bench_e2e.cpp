@@ -8,6 +8,8 @@
 //   exported  the TorchScript model of sfvo_export through its stereo and pair methods (full build;
 //             fp32 only: the trace fixes its precision);
 //   graph     with --cuda-graph, one CUDA graph replay per frame of the whole step (CUDA LibTorch);
+// with --profile PREFIX, a Chrome trace of --profile-frames network frames per precision
+// (PREFIX.<precision>.json; LibTorch 2), for tools/gpu/summarise_trace.py;
 // each with the peak GPU memory. Random weights and textures: the cost does not depend on them.
 #include <cxxopts.hpp>
 
@@ -19,6 +21,7 @@
 #include "sfvo/core/timer.h"
 #include "sfvo/solver/fused_pnp.h"
 #include "tools/bench/cuda_graph_step.h"
+#include "tools/bench/kernel_profile.h"
 #include "tools/bench/network_bench_support.h"
 
 #ifdef SFVO_FULL_BUILD
@@ -125,6 +128,9 @@ int run_e2e(int argc, char** argv) {
       ("tf32", "allow TF32 matmuls/convolutions on CUDA for fp32")
       ("no-export", "skip the exported TorchScript model")
       ("cuda-graph", "also time a CUDA graph replay of each frame's step")
+      ("profile", "write a profiler trace of the network per precision to PREFIX.<precision>.json",
+       cxxopts::value<std::string>())
+      ("profile-frames", "frames in each profiler trace", cxxopts::value<int>()->default_value("5"))
       ("h,help", "print this help");
   const auto args = options.parse(argc, argv);
   if (args.count("help")) {
@@ -136,6 +142,10 @@ int run_e2e(int argc, char** argv) {
   const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
   if (warmup < 0 || iters < 1) throw InputError("expected --warmup >= 0 and --iters >= 1");
   if (args["frames"].as<int64_t>() < 2) throw InputError("expected --frames >= 2");
+  if (args.count("profile") && !kernel_profiler_available()) {
+    throw InputError("--profile needs LibTorch 2.x, got " + compat::torch_version());
+  }
+  if (args["profile-frames"].as<int>() < 1) throw InputError("expected --profile-frames >= 1");
   PnpOptions solver;
   solver.iterations = args["iterations"].as<int>();
   try {
@@ -177,6 +187,16 @@ int run_e2e(int argc, char** argv) {
           if (k > warmup) totals.push_back(frame.elapsed_s() * 1e3);
         }
         network->set_stage_listener(nullptr);
+        if (args.count("profile")) {
+          // Frames after the timed ones, so the trace sees the steady state the figures describe.
+          const std::string path = args["profile"].as<std::string>() + "." + precision + ".json";
+          const int first = warmup + iters + 1, count = args["profile-frames"].as<int>();
+          record_trace(path, device, [&] {
+            for (int k = first; k < first + count; ++k) sequence.step(k);
+          });
+          std::printf("e2e profile   %4ldx%-5ld %-4s %d frames -> %s\n", static_cast<long>(size.height),
+                      static_cast<long>(size.width), precision.c_str(), count, path.c_str());
+        }
         double sum = 0.0;
         std::printf("e2e stages    %4ldx%-5ld %-4s", static_cast<long>(size.height), static_cast<long>(size.width),
                     precision.c_str());

@@ -42,9 +42,16 @@ stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@
 stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul
 stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
-  # The solver's implementations side by side: the fused kernel against the tensor path (auto).
-  stage bench_e2e_fused 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph --solver fused
-  stage bench_e2e 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16
+  # auto is the fused kernel on CUDA; a profiler trace per precision says where the frame's GPU
+  # time goes (the traces stay on the machine, their sums come back).
+  mkdir -p .device/traces
+  stage bench_e2e 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph \
+    --profile .device/traces/e2e --profile-frames 5
+  for precision in fp32 bf16; do
+    trace=.device/traces/e2e.$precision.json
+    [ -f "$trace" ] && python3 tools/gpu/summarise_trace.py "$trace" --frames 5 --top 30 >"$out/profile_$precision.txt" 2>&1
+    [ -f "$out/profile_$precision.txt" ] && head -40 "$out/profile_$precision.txt"
+  done
   stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
   exit 0
 fi

@@ -1,10 +1,49 @@
 #include "sfvo/model/unimatch/attention.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include <torch/csrc/jit/frontend/tracer.h>
 
 #include "sfvo/core/torch_compat.h"
 
 namespace sfvo::unimatch {
+
+namespace {
+
+torch::Tensor whole_matrix_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                     const torch::Tensor& mask) {
+  const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1);
+  auto scores = torch::bmm(q, k.transpose(1, 2)) / std::sqrt(static_cast<double>(q.size(2)));  // [N, Lq, Lk]
+  if (mask.defined()) {
+    const int64_t g = mask.size(0);
+    scores = (scores.view({n / g, g, lq, lk}) + mask).view({n, lq, lk});
+  }
+  return torch::bmm(torch::softmax(scores, -1), v);  // [N, Lq, C]
+}
+
+bool needs_gradient(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v) {
+  return torch::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
+}
+
+}  // namespace
+
+torch::Tensor blockwise_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                  const torch::Tensor& mask, int64_t max_score_bytes) {
+  const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1);
+  const int64_t row_bytes = n * lk * static_cast<int64_t>(q.element_size());
+  const int64_t rows = std::max<int64_t>(1, max_score_bytes / std::max<int64_t>(row_bytes, 1));
+  if (rows >= lq) return whole_matrix_attention(q, k, v, mask);
+  // Softmax runs along keys, so query rows are independent: each block is exact, and the output
+  // is written in place rather than concatenated (no second full-size copy).
+  auto out = torch::empty({n, lq, v.size(2)}, v.options());
+  for (int64_t start = 0; start < lq; start += rows) {
+    const int64_t len = std::min(rows, lq - start);
+    out.narrow(1, start, len)
+        .copy_(whole_matrix_attention(q.narrow(1, start, len), k, v, mask.defined() ? mask.narrow(1, start, len) : mask));
+  }
+  return out;
+}
 
 torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                            const torch::Tensor& mask) {
@@ -32,12 +71,13 @@ torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor&
         .reshape({n, lq, v.size(2)});  // the fused kernels may return a transposed layout
   }
 #endif
-  auto scores = torch::bmm(q, k.transpose(1, 2)) / std::sqrt(static_cast<double>(q.size(2)));  // [N, Lq, Lk]
-  if (mask.defined()) {
-    const int64_t g = mask.size(0);
-    scores = (scores.view({n / g, g, lq, lk}) + mask).view({n, lq, lk});
+  // Inference on the CPU: the confidence head's global attention at 480x640 would hold 368 MB of
+  // scores at once; blocks of query rows keep that bounded. Training keeps the whole matrix (autograd
+  // saves every block's probabilities anyway), and a trace keeps it so the graph has no size-fixed loop.
+  if (!needs_gradient(q, k, v) && !torch::jit::tracer::isTracing()) {
+    return blockwise_attention(q, k, v, mask, kInferenceScoreBlockBytes);
   }
-  return torch::bmm(torch::softmax(scores, -1), v);  // [N, Lq, C]
+  return whole_matrix_attention(q, k, v, mask);
 }
 
 bool fused_attention_available(const torch::Tensor& x) { return compat::kHasScaledDotProductAttention && x.is_cuda(); }

@@ -11,6 +11,15 @@ namespace sfvo::unimatch {
 torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                            const torch::Tensor& mask = {});
 
+/// Bytes of attention scores the CPU holds at once in inference (no gradient, not tracing).
+inline constexpr int64_t kInferenceScoreBlockBytes = int64_t{32} << 20;
+
+/// single_head_attention computed over blocks of query rows so that no more than about
+/// max_score_bytes of scores exist at once (at least one row per block); the same arithmetic per
+/// row as the whole matrix. Shapes as single_head_attention.
+torch::Tensor blockwise_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                  const torch::Tensor& mask, int64_t max_score_bytes);
+
 /// True where fused_attention_values runs: a CUDA tensor and LibTorch >= 2.0.
 bool fused_attention_available(const torch::Tensor& x);
 
