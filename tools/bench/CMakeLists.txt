@@ -12,3 +12,8 @@ endif()
 if(SFVO_TORCH_HAS_CUDA)
   target_compile_definitions(sfvo_bench PRIVATE SFVO_BENCH_CUDA_STATS SFVO_BENCH_CUDA_GRAPH)
 endif()
+# The Kineto profiler's C++ API (--profile) changes between LibTorch releases; OFF builds without it.
+option(SFVO_BENCH_PROFILER "sfvo_bench e2e --profile (LibTorch 2.x)" ON)
+if(NOT SFVO_BENCH_PROFILER)
+  target_compile_definitions(sfvo_bench PRIVATE SFVO_BENCH_NO_PROFILER)
+endif()

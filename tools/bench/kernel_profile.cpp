@@ -5,16 +5,19 @@
 #include "sfvo/core/error.h"
 #include "sfvo/core/torch_compat.h"
 
-#if SFVO_TORCH_AT_LEAST(2, 0)
+#if SFVO_TORCH_AT_LEAST(2, 0) && !defined(SFVO_BENCH_NO_PROFILER)
+#define SFVO_BENCH_HAS_PROFILER 1
 #include <torch/csrc/autograd/profiler_kineto.h>
+#else
+#define SFVO_BENCH_HAS_PROFILER 0
 #endif
 
 namespace sfvo::bench {
 
-bool kernel_profiler_available() { return SFVO_TORCH_AT_LEAST(2, 0); }
+bool kernel_profiler_available() { return SFVO_BENCH_HAS_PROFILER; }
 
 void record_trace(const std::string& path, const torch::Device& device, const std::function<void()>& work) {
-#if SFVO_TORCH_AT_LEAST(2, 0)
+#if SFVO_BENCH_HAS_PROFILER
   using torch::profiler::impl::ActivityType;
   using torch::profiler::impl::ProfilerConfig;
   using torch::profiler::impl::ProfilerState;
@@ -35,7 +38,8 @@ void record_trace(const std::string& path, const torch::Device& device, const st
   (void)path;
   (void)device;
   (void)work;
-  throw InputError("--profile needs LibTorch 2.x (its C++ profiler API), got " + compat::torch_version());
+  throw InputError("--profile needs LibTorch 2.x (its C++ profiler API) and SFVO_BENCH_PROFILER=ON, got " +
+                   compat::torch_version());
 #endif
 }
 

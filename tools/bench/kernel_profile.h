@@ -10,7 +10,8 @@
 
 namespace sfvo::bench {
 
-/// True where record_trace works: LibTorch 2.x (its C++ profiler API; 1.13's differs).
+/// True where record_trace works: LibTorch 2.x (its C++ profiler API; 1.13's differs), unless built
+/// with SFVO_BENCH_PROFILER=OFF.
 bool kernel_profiler_available();
 
 /// Runs `work` under the profiler (CPU operators, and CUDA kernels when `device` is CUDA) and writes

@@ -19,7 +19,13 @@ targets=()
 [ -n "${SFVO_GPU_LEAN:-}" ] && targets=(--target sfvo_bench test_solver test_model test_loss)
 # SFVO_GPU_LEAN=2: the benchmark and the solver tests only, the headline figures only.
 [ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver)
-cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
+if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
+  grep -E "error|Error" -A5 "$out/build.log" | head -60
+  # The profiler's C++ API is the part most likely to differ in a new LibTorch: without it, once more.
+  echo "build failed; again without sfvo_bench's profiler"
+  cmake -S . -B build-gpu -DSFVO_BENCH_PROFILER=OFF >>"$out/configure.log" 2>&1
+  cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
+fi
 echo "build ok"
 if [ -z "${SFVO_GPU_LEAN:-}" ]; then
   ctest --test-dir build-gpu -j 8 --output-on-failure >"$out/ctest.log" 2>&1 || true
@@ -53,6 +59,8 @@ if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
     [ -f "$out/profile_$precision.txt" ] && head -40 "$out/profile_$precision.txt"
   done
   stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
+  # At most 8 files come back from a call; these are in the output above or only needed on failure.
+  rm -f "$out/configure.log" "$out/build.log" "$out/bench_matmul.txt"
   exit 0
 fi
 stage bench_sfvo 90 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --precisions fp32,bf16
