@@ -51,8 +51,9 @@ if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
   # auto is the fused kernel on CUDA; a profiler trace per precision says where the frame's GPU
   # time goes (the traces stay on the machine, their sums come back).
   mkdir -p .device/traces
-  stage bench_e2e 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph \
-    --profile .device/traces/e2e --profile-frames 5
+  profile=(--profile .device/traces/e2e --profile-frames 5)
+  grep -q "SFVO_BENCH_PROFILER:BOOL=OFF" build-gpu/CMakeCache.txt && profile=()
+  stage bench_e2e 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph "${profile[@]}"
   for precision in fp32 bf16; do
     trace=.device/traces/e2e.$precision.json
     [ -f "$trace" ] && python3 tools/gpu/summarise_trace.py "$trace" --frames 5 --top 30 >"$out/profile_$precision.txt" 2>&1
