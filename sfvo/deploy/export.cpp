@@ -96,6 +96,14 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   module.register_attribute("size_divisor", c10::IntType::get(), network->options().size_divisor());
   module.register_attribute("solver_mode", c10::StringType::get(), to_string(solver.mode));
   module.register_attribute("solver_iterations", c10::IntType::get(), static_cast<int64_t>(solver.iterations));
+  // The rest of the solver's options, so that a runtime can solve pair_problem's correspondences
+  // itself exactly as the traced `pair` does (and with the fused CUDA kernel, which a trace cannot hold).
+  module.register_attribute("solver_min_correspondences", c10::IntType::get(),
+                            static_cast<int64_t>(solver.min_correspondences));
+  module.register_attribute("solver_relative_damping", c10::FloatType::get(), solver.relative_damping);
+  module.register_attribute("solver_rank_tolerance", c10::FloatType::get(), solver.rank_tolerance);
+  module.register_attribute("solver_condition_tolerance", c10::FloatType::get(), solver.condition_tolerance);
+  module.register_attribute("solver_wahba", c10::StringType::get(), to_string(solver.wahba));
   module.register_attribute("min_disparity", c10::FloatType::get(), network->options().min_disparity);
   module.register_attribute("sfvo_config", c10::StringType::get(), options.config_json);
   // A trace records the device of the tensors it creates (identity warm starts, pixel grids), so
@@ -158,6 +166,32 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
         in.t_init = s[9].toTensor();
         return pose_tuple(network->forward_with_stereo(in, {s[2].toTensor(), s[3].toTensor()},
                                                        {s[4].toTensor(), s[5].toTensor()}));
+      });
+  // `pair` without its solve: the same fields and the bidirectional problem the solver would take
+  // (points, bearings, masks; the weights are the confidence maps flattened).
+  add_traced_method(
+      module, "pair_problem",
+      {left_t, left_t1, stereo_t.disparity, stereo_t.features, stereo_t1.disparity, stereo_t1.features, intrinsics,
+       baseline},
+      {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m"},
+      [&](torch::jit::Stack s) {
+        model::SfvoInputs in;
+        in.left_t = s[0].toTensor();
+        in.left_t1 = s[1].toTensor();
+        in.intrinsics = s[6].toTensor();
+        in.baseline_m = s[7].toTensor();
+        in.solve = false;
+        const auto out = network->forward_with_stereo(in, {s[2].toTensor(), s[3].toTensor()},
+                                                      {s[4].toTensor(), s[5].toTensor()});
+        const auto& c = out.confidence;
+        const auto& f = out.correspondences.forward;
+        const auto& b = out.correspondences.backward;
+        std::vector<c10::IValue> fields = {
+            out.disparity_t, out.disparity_t1, out.flow_forward, out.flow_backward, out.intrinsics,
+            c.rotation_forward, decoupled ? c.translation_forward : c.rotation_forward, c.rotation_backward,
+            decoupled ? c.translation_backward : c.rotation_backward, f.points, f.bearings, f.valid, b.points,
+            b.bearings, b.valid};
+        return torch::jit::Stack{c10::ivalue::Tuple::create(std::move(fields))};
       });
   module.register_attribute("weights_dtype", c10::StringType::get(),
                             std::string(options.half_weights ? "float16" : "float32"));

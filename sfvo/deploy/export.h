@@ -41,8 +41,15 @@ struct ExportOptions {
 /// stereo(left, right) -> (disparity [1, 1, h, w], features [1, C, h, w]) and
 /// pair(left_t, left_t1, disparity_t, features_t, disparity_t1, features_t1, intrinsics, baseline_m,
 /// R_init, t_init) -> the tuple of forward; pair of the stereo outputs equals forward.
+/// pair_problem(the first eight arguments of pair) -> the fields of pair's tuple after valid
+/// (entries 3-11 of it) followed by the bidirectional PnP problem: forward points [1, h*w, 3],
+/// bearings [1, h*w, 3], valid [1, h*w] bool, then the same backward; the weights are the
+/// confidence maps flattened. A runtime solves it itself (load_sfvo_model's solver options), as
+/// `pair` does, but with the fused CUDA kernel, which a trace cannot record.
 /// Attributes: sfvo_format_version, input_height, input_width, size_divisor, solver_mode
-/// ("decoupled" | "coupled"), solver_iterations, min_disparity, sfvo_config, device ("cpu" |
+/// ("decoupled" | "coupled"), solver_iterations, solver_min_correspondences,
+/// solver_relative_damping, solver_rank_tolerance, solver_condition_tolerance, solver_wahba,
+/// min_disparity, sfvo_config, device ("cpu" |
 /// "cuda": the trace fixes the device of the tensors it creates, so export where it will run),
 /// weights_dtype ("float32" | "float16"). With half_weights every method reads each weight through
 /// a cast to fp32, so any TorchScript loader runs the file as it is; load_sfvo_model casts the

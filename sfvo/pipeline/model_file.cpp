@@ -3,8 +3,10 @@
 #include <torch/script.h>
 
 #include <filesystem>
+#include <stdexcept>
 
 #include "sfvo/core/error.h"
+#include "sfvo/solver/pnp.h"
 
 namespace sfvo::pipeline {
 
@@ -45,6 +47,29 @@ c10::IValue attribute(const torch::jit::Module& module, const std::string& path,
   return value;
 }
 
+// The traced solver's options where the export records them (with pair_problem), else none.
+std::optional<PnpOptions> solver_options(const torch::jit::Module& m, const std::string& path,
+                                         const SfvoModelFile& model) {
+  if (!m.find_method("pair_problem")) return std::nullopt;
+  PnpOptions options;
+  options.mode = model.solver_mode;
+  options.iterations = static_cast<int>(model.solver_iterations);
+  options.min_correspondences =
+      static_cast<int>(attribute(m, path, "solver_min_correspondences", &c10::IValue::isInt, "int").toInt());
+  options.relative_damping = attribute(m, path, "solver_relative_damping", &c10::IValue::isDouble, "float").toDouble();
+  options.rank_tolerance = attribute(m, path, "solver_rank_tolerance", &c10::IValue::isDouble, "float").toDouble();
+  options.condition_tolerance =
+      attribute(m, path, "solver_condition_tolerance", &c10::IValue::isDouble, "float").toDouble();
+  const std::string wahba = attribute(m, path, "solver_wahba", &c10::IValue::isString, "str").toStringRef();
+  try {
+    options.wahba = wahba_method_from_string(wahba);
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    throw_input_error(path, 0, "valid solver options", e.what());
+  }
+  return options;
+}
+
 }  // namespace
 
 SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device) {
@@ -72,6 +97,7 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
   const std::string mode = attribute(m, path, "solver_mode", &c10::IValue::isString, "str").toStringRef();
   if (mode != "decoupled" && mode != "coupled") throw_input_error(path, 0, "solver_mode decoupled or coupled", "'" + mode + "'");
   model.solver_mode = pnp_mode_from_string(mode);
+  model.solver = solver_options(m, path, model);
   if (model.input_height <= 0 || model.input_width <= 0 || model.size_divisor <= 0 ||
       model.input_height % model.size_divisor != 0 || model.input_width % model.size_divisor != 0) {
     throw_input_error(path, 0, "a positive input size that is a multiple of size_divisor",
@@ -101,7 +127,9 @@ namespace {
 
 class TorchScriptNetwork final : public CorrespondenceNetwork {
  public:
-  explicit TorchScriptNetwork(SfvoModelFile model) : model_(std::move(model)) {}
+  explicit TorchScriptNetwork(SfvoModelFile model) : model_(std::move(model)) {
+    if (model_.solver) solver_ = PnpSolver(*model_.solver);
+  }
 
   StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) override {
     const auto out = model_.module.get_method("stereo")({left, right});
@@ -115,6 +143,7 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
     const auto options = in.left_t.options();
     const auto R_init = in.R_init.defined() ? in.R_init.to(options) : torch::eye(3, options).unsqueeze(0);
     const auto t_init = in.t_init.defined() ? in.t_init.to(options) : torch::zeros({1, 3}, options);
+    if (solver_) return solve_pair_problem(in, t, t1, R_init, t_init);
     const auto output = model_.module.get_method("pair")({in.left_t, in.left_t1, t.disparity, t.features, t1.disparity,
                                                           t1.features, in.intrinsics, in.baseline_m, R_init, t_init});
     TORCH_CHECK(output.isTuple() && output.toTupleRef().elements().size() == 12,
@@ -139,7 +168,48 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
   }
 
  private:
+  NetworkFields solve_pair_problem(const NetworkInputs& in, const StereoState& t, const StereoState& t1,
+                                   const torch::Tensor& R_init, const torch::Tensor& t_init) {
+    const auto output = model_.module.get_method("pair_problem")(
+        {in.left_t, in.left_t1, t.disparity, t.features, t1.disparity, t1.features, in.intrinsics, in.baseline_m});
+    TORCH_CHECK(output.isTuple() && output.toTupleRef().elements().size() == 15,
+                "SFVO model: expected a 15-tuple from pair_problem, got ", output.tagKind());
+    const auto& e = output.toTupleRef().elements();
+    NetworkFields f;
+    f.disparity_t = e[0].toTensor();
+    f.disparity_t1 = e[1].toTensor();
+    f.flow_forward = e[2].toTensor();
+    f.flow_backward = e[3].toTensor();
+    f.intrinsics = e[4].toTensor();
+    f.rotation_forward = e[5].toTensor();
+    f.rotation_backward = e[7].toTensor();
+    const bool decoupled = model_.solver_mode == PnpMode::kDecoupled;
+    if (decoupled) {
+      f.translation_forward = e[6].toTensor();
+      f.translation_backward = e[8].toTensor();
+    }
+    // The problem exactly as the network hands it to its solver (model::pnp_problem).
+    auto direction = [&](size_t first, const torch::Tensor& rotation, const torch::Tensor& translation) {
+      Correspondences c;
+      c.points = e[first].toTensor();
+      c.bearings = e[first + 1].toTensor();
+      c.mask = e[first + 2].toTensor();
+      c.rotation_weights = rotation.flatten(1);
+      if (translation.defined()) c.translation_weights = translation.flatten(1);
+      return c;
+    };
+    PnpProblem problem;
+    problem.forward = direction(9, f.rotation_forward, f.translation_forward);
+    problem.backward = direction(12, f.rotation_backward, f.translation_backward);
+    const auto solution = solver_->forward(problem, R_init, t_init);
+    f.R_next_cur = solution.R_next_cur;
+    f.t_next_cur = solution.t_next_cur;
+    f.pose_valid = solution.valid;
+    return f;
+  }
+
   SfvoModelFile model_;
+  PnpSolver solver_{nullptr};
 };
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <torch/script.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "sfvo/pipeline/network_correspondences.h"
@@ -30,6 +31,10 @@ struct SfvoModelFile {
   double min_disparity = 0.0;
   std::string config_json;  ///< the resolved config of the run it came from
   std::string device;       ///< "cpu" or "cuda": where it was traced, and so where it runs
+  /// The traced solver's options, where the export has pair_problem and records them all (exports
+  /// before it do not): the runtime then solves pair_problem's correspondences itself, with the
+  /// fused CUDA kernel on CUDA (solver implementation auto).
+  std::optional<PnpOptions> solver;
 };
 
 /// Loads an exported model onto `device` after check_sfvo_model's checks, and reads its attributes.
@@ -37,8 +42,10 @@ struct SfvoModelFile {
 /// when the model was exported for another device type.
 SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device);
 
-/// The model as the odometry's network: its `stereo` method per frame, its `pair` method per frame
-/// pair (correspondences, confidence and the PnP warm-started from the odometry's previous motion).
+/// The model as the odometry's network: its `stereo` method per frame, and per frame pair its
+/// `pair_problem` method solved by PnpSolver with SfvoModelFile::solver (or, for an export without
+/// it, its `pair` method, solver traced in): correspondences, confidence and the PnP warm-started
+/// from the odometry's previous motion.
 std::shared_ptr<CorrespondenceNetwork> torchscript_network(SfvoModelFile model);
 
 }  // namespace sfvo::pipeline

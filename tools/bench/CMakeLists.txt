@@ -6,7 +6,7 @@ endif()
 sfvo_add_executable(sfvo_bench SOURCES ${_bench_sources}
   DEPS sfvo::model sfvo::solver sfvo::geometry sfvo::unimatch sfvo::checkpoint sfvo::core cxxopts::cxxopts)
 if(NOT SFVO_WITHOUT_OPENCV)
-  target_link_libraries(sfvo_bench PRIVATE sfvo::dataset sfvo::deploy sfvo::experiment ${OpenCV_LIBS})
+  target_link_libraries(sfvo_bench PRIVATE sfvo::dataset sfvo::deploy sfvo::pipeline sfvo::experiment ${OpenCV_LIBS})
   target_compile_definitions(sfvo_bench PRIVATE SFVO_FULL_BUILD=1)
 endif()
 if(SFVO_TORCH_HAS_CUDA)

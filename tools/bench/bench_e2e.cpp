@@ -5,7 +5,7 @@
 //   network   the C++ network, one synchronisation per frame: the latency a caller sees;
 //   stages    the same with a synchronisation after every stage (stereo, flow, geometry,
 //             confidence, pnp), so each stage's share shows; the rest of the frame is overhead;
-//   exported  the TorchScript model of sfvo_export through its stereo and pair methods (full build;
+//   exported  the TorchScript model of sfvo_export through the inference loader, as sfvo_infer runs it (full build;
 //             fp32 only: the trace fixes its precision);
 //   graph     with --cuda-graph, one CUDA graph replay per frame of the whole step (CUDA LibTorch);
 // with --profile PREFIX, a Chrome trace of --profile-frames network frames per precision
@@ -25,7 +25,12 @@
 #include "tools/bench/network_bench_support.h"
 
 #ifdef SFVO_FULL_BUILD
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+
 #include "sfvo/deploy/export.h"
+#include "sfvo/pipeline/model_file.h"
 #endif
 
 namespace sfvo::bench {
@@ -218,19 +223,27 @@ int run_e2e(int argc, char** argv) {
         export_options.width = size.width;
         export_options.config_json = "{}";
         auto module = deploy::export_network(network, export_options);
-        auto stereo = module.get_method("stereo");
-        auto pair = module.get_method("pair");
-        auto kept = stereo({frames.l(0), frames.r(0)}).toTuple();
-        auto R = torch::eye(3, frames.l(0).options()).unsqueeze(0);
-        auto t = torch::zeros({1, 3}, frames.l(0).options());
+        // Through a file and the inference loader, as sfvo_infer runs it: `stereo` per frame, then
+        // `pair_problem` and the solve (the fused kernel on CUDA).
+        std::string directory = (std::filesystem::temp_directory_path() / "sfvo_bench_e2e_XXXXXX").string();
+        if (mkdtemp(directory.data()) == nullptr) throw std::runtime_error("sfvo_bench e2e: cannot create " + directory);
+        const std::string path = directory + "/model.pt";
+        deploy::save_module(module, path);
+        auto runtime = pipeline::torchscript_network(pipeline::load_sfvo_model(path, device));
+        std::filesystem::remove_all(directory);
+        pipeline::NetworkInputs in;
+        in.intrinsics = frames.intrinsics;
+        in.baseline_m = frames.baseline;
+        in.R_init = torch::eye(3, frames.l(0).options()).unsqueeze(0);
+        in.t_init = torch::zeros({1, 3}, frames.l(0).options());
+        auto kept = runtime->stereo(frames.l(0), frames.r(0));
         print_row("exported", size, precision, time_frames(device, warmup, iters, [&](int64_t k) {
-                    auto next = stereo({frames.l(k), frames.r(k)}).toTuple();
-                    const auto out = pair({frames.l(k - 1), frames.l(k), kept->elements()[0], kept->elements()[1],
-                                           next->elements()[0], next->elements()[1], frames.intrinsics,
-                                           frames.baseline, R, t})
-                                         .toTuple();
-                    R = out->elements()[0].toTensor();
-                    t = out->elements()[1].toTensor();
+                    const auto next = runtime->stereo(frames.l(k), frames.r(k));
+                    in.left_t = frames.l(k - 1);
+                    in.left_t1 = frames.l(k);
+                    const auto fields = runtime->pair(in, kept, next);
+                    in.R_init = fields.R_next_cur;
+                    in.t_init = fields.t_next_cur;
                     kept = next;
                   }),
                   device);

@@ -26,10 +26,18 @@ if ! cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   echo "full build failed:"
   tail -30 "$out/configure.log"
   [ -f "$out/build.log" ] && grep -E "error|Error" -A5 "$out/build.log" | head -60
-  echo "falling back to tools/gpu/solver_check.sh"
-  exec bash tools/gpu/solver_check.sh
+  # The profiler's C++ API is the part most likely to differ in a new LibTorch: without it, once more.
+  echo "again without sfvo_bench's profiler"
+  if ! cmake -S . -B "$build" -DSFVO_BENCH_PROFILER=OFF >>"$out/configure.log" 2>&1 ||
+     ! cmake --build "$build" -j "$(nproc)" >"$out/build.log" 2>&1; then
+    grep -E "error|Error" -A5 "$out/build.log" | head -40
+    echo "falling back to tools/gpu/solver_check.sh (no OpenCV; the headline figures only)"
+    SFVO_GPU_LEAN=${SFVO_GPU_LEAN:-2} exec bash tools/gpu/solver_check.sh
+  fi
 fi
 echo "build ok"
+# At most 8 files come back from a call: the build's logs only matter when it fails.
+rm -f "$out/configure.log" "$out/build.log"
 tests=${SFVO_FULL_TESTS:-1}
 if [ "$tests" = 1 ]; then
   # 12 test processes with one OpenMP thread per core each would run 192 threads on 16 cores.
@@ -44,9 +52,12 @@ if [ "$tests" != 0 ]; then
   # A failing [cuda] case must not end the script before the benchmarks (set -e, pipefail).
   for t in solver model deploy training; do
     if [ -x "$build/tests/$t/test_$t" ]; then
-      "$build/tests/$t/test_$t" "[cuda]" >"$out/cuda_$t.log" 2>&1 || true
-      tail -3 "$out/cuda_$t.log"
-      grep -B3 -A12 "FAILED" "$out/cuda_$t.log" | head -80 || true
+      echo "== test_$t [cuda]" | tee -a "$out/cuda_tests.log"
+      "$build/tests/$t/test_$t" "[cuda]" >"$out/cuda_$t.tmp" 2>&1 || true
+      cat "$out/cuda_$t.tmp" >>"$out/cuda_tests.log"
+      tail -3 "$out/cuda_$t.tmp"
+      grep -B3 -A12 "FAILED" "$out/cuda_$t.tmp" | head -80 || true
+      rm -f "$out/cuda_$t.tmp"
     fi
   done
 fi
@@ -59,9 +70,21 @@ stage() {
 }
 stage bench_matmul 30 "$bench" matmul
 stage bench_pnp 60 "$bench" pnp --repeats 50
-stage bench_e2e ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph
-# The fused solver kernel (solver.implementation = fused) in the same pipeline, graphs included.
-stage bench_e2e_fused 120 "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph --solver fused --no-export
+# auto is the fused solver kernel on CUDA; the exported row runs the inference loader's path. A
+# profiler trace per precision says where the frame's GPU time goes (traces stay here, sums return).
+mkdir -p .device/traces
+profile=(--profile .device/traces/e2e --profile-frames 5)
+grep -q "SFVO_BENCH_PROFILER:BOOL=OFF" "$build/CMakeCache.txt" && profile=()
+stage bench_e2e ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph "${profile[@]}"
+if [[ "$stages" == all || ",$stages," == *",e2e,"* ]]; then
+  for precision in fp32 bf16; do
+    trace=.device/traces/e2e.$precision.json
+    [ -f "$trace" ] && python3 tools/gpu/summarise_trace.py "$trace" --frames 5 --top 30 >"$out/profile_$precision.txt" 2>&1
+    [ -f "$out/profile_$precision.txt" ] && head -45 "$out/profile_$precision.txt"
+  done
+fi
+# The tensor solver (SVD) in the same pipeline, for the before/after of the fused kernel.
+stage bench_e2e_tensor 90 "$bench" e2e --tf32 --precisions fp32 --solver tensor --no-export
 # The sync-free quaternion rotation update without a graph (auto is the SVD).
 stage bench_e2e_quaternion 60 "$bench" e2e --tf32 --precisions fp32 --wahba quaternion --no-export
 stage bench_sfvo 60 "$bench" sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
