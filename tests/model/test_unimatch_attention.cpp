@@ -112,11 +112,11 @@ TEST_CASE("blockwise attention equals the whole-matrix attention, masked and not
 
 TEST_CASE("attention without a gradient (blockwise on the CPU) matches the attention with one", "[model][attention]") {
   torch::manual_seed(4);
-  // 4 x 1500 x 1500 float32 scores = 36 MB, above the inference block size.
-  const auto q = torch::randn({4, 1500, 16});
-  const auto k = torch::randn({4, 1500, 16});
-  const auto v = torch::randn({4, 1500, 16});
-  REQUIRE(4 * 1500 * 1500 * 4 > sfvo::unimatch::kInferenceScoreBlockBytes);
+  // 4 x 3000 x 3000 float32 scores = 144 MB, above the inference block size.
+  const auto q = torch::randn({4, 3000, 16});
+  const auto k = torch::randn({4, 3000, 16});
+  const auto v = torch::randn({4, 3000, 16});
+  REQUIRE(int64_t{4} * 3000 * 3000 * 4 > sfvo::unimatch::inference_score_block_bytes());
   const auto with_grad = sfvo::unimatch::single_head_attention(q.clone().requires_grad_(true), k, v).detach();
   torch::NoGradGuard no_grad;
   CHECK(sfvo::test::max_abs_diff(sfvo::unimatch::single_head_attention(q, k, v), with_grad) < 1e-5);

@@ -28,6 +28,13 @@ bool needs_gradient(const torch::Tensor& q, const torch::Tensor& k, const torch:
 
 }  // namespace
 
+int64_t inference_score_block_bytes() {
+  // 96 MiB: the confidence head's 4 x 4800 x 4800 scores at 480x640 (368 MB) in four blocks. Much
+  // smaller blocks cost time on the dev CPU (2 threads, 4800 keys: 436-row blocks took 0.38 s where
+  // the whole matrix took 0.20 s and 1200-row blocks 0.26 s), for little more memory saved.
+  return int64_t{96} << 20;
+}
+
 torch::Tensor blockwise_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                   const torch::Tensor& mask, int64_t max_score_bytes) {
   const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1);
@@ -75,7 +82,7 @@ torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor&
   // scores at once; blocks of query rows keep that bounded. Training keeps the whole matrix (autograd
   // saves every block's probabilities anyway), and a trace keeps it so the graph has no size-fixed loop.
   if (!needs_gradient(q, k, v) && !torch::jit::tracer::isTracing()) {
-    return blockwise_attention(q, k, v, mask, kInferenceScoreBlockBytes);
+    return blockwise_attention(q, k, v, mask, inference_score_block_bytes());
   }
   return whole_matrix_attention(q, k, v, mask);
 }

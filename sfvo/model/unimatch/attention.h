@@ -12,7 +12,7 @@ torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor&
                                            const torch::Tensor& mask = {});
 
 /// Bytes of attention scores the CPU holds at once in inference (no gradient, not tracing).
-inline constexpr int64_t kInferenceScoreBlockBytes = int64_t{32} << 20;
+int64_t inference_score_block_bytes();
 
 /// single_head_attention computed over blocks of query rows so that no more than about
 /// max_score_bytes of scores exist at once (at least one row per block); the same arithmetic per
