@@ -31,6 +31,8 @@ if [ -z "${SFVO_GPU_LEAN:-}" ]; then
   ctest --test-dir build-gpu -j 8 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
   grep -E "Failed|\*\*\*" "$out/ctest.log" | head -20 || true
+elif [ "${SFVO_GPU_LEAN}" = 2 ] && [ -n "${SFVO_GPU_QUICK:-}" ]; then
+  : # SFVO_GPU_QUICK=1 (a lease of a few minutes): the [cuda] cases below, and the e2e figures only.
 elif [ "${SFVO_GPU_LEAN}" = 2 ]; then
   ./build-gpu/tests/solver/test_solver >"$out/test_solver.log" 2>&1 || true
   tail -2 "$out/test_solver.log"
@@ -45,8 +47,8 @@ for t in solver model; do
 done
 # Each stage bounded, so one slow stage cannot cost the others' results.
 stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
-stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul
-stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 50
+[ -z "${SFVO_GPU_QUICK:-}" ] && stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul
+stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats "$([ -n "${SFVO_GPU_QUICK:-}" ] && echo 10 || echo 50)"
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
   # auto is the fused kernel on CUDA; a profiler trace per precision says where the frame's GPU
   # time goes (the traces stay on the machine, their sums come back).
@@ -59,7 +61,7 @@ if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
     [ -f "$trace" ] && python3 tools/gpu/summarise_trace.py "$trace" --frames 5 --top 30 >"$out/profile_$precision.txt" 2>&1
     [ -f "$out/profile_$precision.txt" ] && head -40 "$out/profile_$precision.txt"
   done
-  stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
+  [ -z "${SFVO_GPU_QUICK:-}" ] && stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
   # At most 8 files come back from a call; these are in the output above or only needed on failure.
   rm -f "$out/configure.log" "$out/build.log" "$out/bench_matmul.txt"
   exit 0
