@@ -77,11 +77,8 @@ profile=(--profile .device/traces/e2e --profile-frames 5)
 grep -q "SFVO_BENCH_PROFILER:BOOL=OFF" "$build/CMakeCache.txt" && profile=()
 stage bench_e2e ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph "${profile[@]}"
 if [[ "$stages" == all || ",$stages," == *",e2e,"* ]]; then
-  for precision in fp32 bf16; do
-    trace=.device/traces/e2e.$precision.json
-    [ -f "$trace" ] && python3 tools/gpu/summarise_trace.py "$trace" --frames 5 --top 30 >"$out/profile_$precision.txt" 2>&1
-    [ -f "$out/profile_$precision.txt" ] && head -45 "$out/profile_$precision.txt"
-  done
+  python3 tools/gpu/summarise_trace.py .device/traces/e2e.fp32.json .device/traces/e2e.bf16.json \
+    --frames 5 --top 30 --out-dir "$out" || echo "summarise_trace: exit $?"
 fi
 # The tensor solver (SVD) in the same pipeline, for the before/after of the fused kernel.
 stage bench_e2e_tensor 90 "$bench" e2e --tf32 --precisions fp32 --solver tensor --no-export

@@ -56,11 +56,8 @@ if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
   profile=(--profile .device/traces/e2e --profile-frames 5)
   grep -q "SFVO_BENCH_PROFILER:BOOL=OFF" build-gpu/CMakeCache.txt && profile=()
   stage bench_e2e 120 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --cuda-graph "${profile[@]}"
-  for precision in fp32 bf16; do
-    trace=.device/traces/e2e.$precision.json
-    [ -f "$trace" ] && python3 tools/gpu/summarise_trace.py "$trace" --frames 5 --top 30 >"$out/profile_$precision.txt" 2>&1
-    [ -f "$out/profile_$precision.txt" ] && head -40 "$out/profile_$precision.txt"
-  done
+  python3 tools/gpu/summarise_trace.py .device/traces/e2e.fp32.json .device/traces/e2e.bf16.json \
+    --frames 5 --top 30 --out-dir "$out" || echo "summarise_trace: exit $?"
   [ -z "${SFVO_GPU_QUICK:-}" ] && stage bench_sfvo 60 ./build-gpu/tools/bench/sfvo_bench sfvo --tf32 --sizes 480x640 --precisions fp32,bf16
   # At most 8 files come back from a call; these are in the output above or only needed on failure.
   rm -f "$out/configure.log" "$out/build.log" "$out/bench_matmul.txt"
