@@ -158,8 +158,10 @@ ConfidenceMaps ConfidenceHeadImpl::forward(const FrameEvidence& frame_t, const F
   auto queries = tokens_of(frame_t1);  // [B, h*w, d]
   for (const auto& layer : *decoder) queries = layer->as<AttentionLayer>()->forward(queries, memory);
 
-  auto maps_of = [&](const torch::Tensor& logits, const FrameEvidence& frame, torch::Tensor& rotation,
+  auto maps_of = [&](const torch::Tensor& head_logits, const FrameEvidence& frame, torch::Tensor& rotation,
                      torch::Tensor& translation) {  // logits [B, h*w, maps]
+    // Under autocast the layers above ran in 16 bits; the maps weigh the solver's sums, so float32.
+    const auto logits = head_logits.to(frame.log_depth.scalar_type());
     auto to_map = [&](const torch::Tensor& x) { return torch::sigmoid(x).view({b, 1, h, w}); };
     if (maps_ == 1) {
       rotation = to_map(logits.select(2, 0));

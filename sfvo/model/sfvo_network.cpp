@@ -167,35 +167,40 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   const auto flow_out = flow->forward(in.left_t, in.left_t1, flow_request);
   stage_done("flow");
 
-  // Geometry, head and solver in float32 even under mixed precision: depth from small disparities,
-  // bearings and the Wahba SVD lose too much in 16 bits (and CUDA has no half-precision SVD).
-  compat::CudaAutocastPause full_precision;
   const auto fp32 = [&](const torch::Tensor& t) { return t.to(options.dtype()); };
   SfvoOutput out;
-  out.disparity_t = fp32(stereo_t.disparity);    // [B, 1, h, w]
-  out.disparity_t1 = fp32(stereo_t1.disparity);  // [B, 1, h, w]
-  out.flow_forward = fp32(flow_out.propagated.narrow(0, 0, b));    // [B, 2, h, w]
-  out.flow_backward = fp32(flow_out.propagated.narrow(0, b, b));   // [B, 2, h, w]
-  out.intrinsics = eighth_intrinsics(intrinsics, options_.flow.upsample_factor);
-  out.correspondences = dense_correspondences(out.disparity_t, out.disparity_t1, out.flow_forward, out.flow_backward,
-                                              out.intrinsics, baseline, options_.min_disparity);
-  const int64_t h = out.disparity_t.size(2), w = out.disparity_t.size(3);
-
   FrameEvidence frame_t, frame_t1;
-  frame_t.stereo_features = fp32(stereo_t.features);
-  frame_t1.stereo_features = fp32(stereo_t1.features);
-  frame_t.flow_features = fp32(flow_out.feature0);
-  frame_t1.flow_features = fp32(flow_out.feature1);
-  frame_t.flow = out.flow_forward;
-  frame_t1.flow = out.flow_backward;
-  frame_t.disparity = out.disparity_t;
-  frame_t1.disparity = out.disparity_t1;
-  std::tie(frame_t.log_depth, frame_t.valid) = depth_fields(out.correspondences.forward, b, h, w);
-  std::tie(frame_t1.log_depth, frame_t1.valid) = depth_fields(out.correspondences.backward, b, h, w);
-  stage_done("geometry");
+  {
+    // Geometry and solver in float32 even under mixed precision: depth from small disparities,
+    // bearings and the Wahba SVD lose too much in 16 bits (and CUDA has no half-precision SVD).
+    compat::CudaAutocastPause full_precision;
+    out.disparity_t = fp32(stereo_t.disparity);    // [B, 1, h, w]
+    out.disparity_t1 = fp32(stereo_t1.disparity);  // [B, 1, h, w]
+    out.flow_forward = fp32(flow_out.propagated.narrow(0, 0, b));    // [B, 2, h, w]
+    out.flow_backward = fp32(flow_out.propagated.narrow(0, b, b));   // [B, 2, h, w]
+    out.intrinsics = eighth_intrinsics(intrinsics, options_.flow.upsample_factor);
+    out.correspondences = dense_correspondences(out.disparity_t, out.disparity_t1, out.flow_forward, out.flow_backward,
+                                                out.intrinsics, baseline, options_.min_disparity);
+    const int64_t h = out.disparity_t.size(2), w = out.disparity_t.size(3);
+    frame_t.stereo_features = fp32(stereo_t.features);
+    frame_t1.stereo_features = fp32(stereo_t1.features);
+    frame_t.flow_features = fp32(flow_out.feature0);
+    frame_t1.flow_features = fp32(flow_out.feature1);
+    frame_t.flow = out.flow_forward;
+    frame_t1.flow = out.flow_backward;
+    frame_t.disparity = out.disparity_t;
+    frame_t1.disparity = out.disparity_t1;
+    std::tie(frame_t.log_depth, frame_t.valid) = depth_fields(out.correspondences.forward, b, h, w);
+    std::tie(frame_t1.log_depth, frame_t1.valid) = depth_fields(out.correspondences.backward, b, h, w);
+    stage_done("geometry");
+  }
+  // The head's transformer runs under the caller's autocast: its output is a weight, and in
+  // float32 its global attention over h*w tokens misses the fused half-precision kernels (it was a
+  // third of a 480x640 frame on an H200). The head keeps its depth prior and sigmoid in float32.
   out.confidence = confidence->forward(frame_t, frame_t1);
   stage_done("confidence");
 
+  compat::CudaAutocastPause full_precision;
   if (!in.solve) return out;
   const auto problem = pnp_problem(out);
   out.pose = solver_->forward(problem, in.R_init, in.t_init);

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "sfvo/core/error.h"
+#include "sfvo/core/torch_compat.h"
 #include "sfvo/core/npy.h"
 #include "sfvo/model/sfvo_network.h"
 #include "sfvo/model/sfvo_objective.h"
@@ -195,4 +196,42 @@ TEST_CASE("reusing each frame's stereo gives the poses of the full forward pass"
   CHECK(sfvo::test::max_abs_diff(reused.pose.t_next_cur, full.pose.t_next_cur) < 1e-5);
   CHECK_THROWS_WITH(net->forward_with_stereo(without_right, t, {t1.disparity.narrow(3, 0, 8), t1.features}),
                     Catch::Contains("stereo_t1"));
+}
+
+TEST_CASE("under bf16 autocast the head gives float32 maps near the fp32 ones, and a finite pose", "[model][sfvo][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  at::globalContext().setAllowTF32CuBLAS(false);
+  at::globalContext().setAllowTF32CuDNN(false);
+  torch::manual_seed(11);
+  const torch::Device cuda(torch::kCUDA, 0);
+  for (const bool coupled : {false, true}) {
+    CAPTURE(coupled);
+    sfvo::PnpOptions solver;
+    if (coupled) solver.mode = sfvo::PnpMode::kCoupled;
+    SfvoNetwork net(sfvo::test::tiny_network_options(), solver);
+    net->eval();
+    net->to(cuda);
+    torch::NoGradGuard no_grad;
+    auto scene = sfvo::test::plane_scene(64, 128, 6.0, 0.4, 12);
+    auto& in = scene.inputs;
+    for (auto* t : {&in.left_t, &in.right_t, &in.left_t1, &in.right_t1, &in.intrinsics, &in.baseline_m, &in.R_init, &in.t_init})
+      *t = t->to(cuda);
+    const auto ref = net->forward(in);
+    sfvo::model::SfvoOutput low_out;
+    {
+      sfvo::compat::CudaAutocastGuard autocast(torch::kBFloat16);
+      low_out = net->forward(in);
+    }
+    const auto& low = low_out.confidence;
+    for (const auto* m : {&low.rotation_forward, &low.translation_forward, &low.rotation_backward, &low.translation_backward}) {
+      if (!m->defined()) continue;  // coupled: one map per direction
+      CHECK(m->scalar_type() == torch::kFloat32);  // the solver's weights
+      CHECK(torch::isfinite(*m).all().item<bool>());
+    }
+    const double maps = sfvo::test::max_abs_diff(low.rotation_forward, ref.confidence.rotation_forward);
+    INFO("bf16 - fp32: rotation map " << maps);
+    CHECK(maps < 0.05);
+    CHECK(low_out.pose.R_next_cur.scalar_type() == torch::kFloat32);
+    CHECK(torch::isfinite(low_out.pose.t_next_cur).all().item<bool>());
+  }
 }
