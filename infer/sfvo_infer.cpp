@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "sfvo/core/cli_main.h"
+#include "sfvo/core/cuda_math.h"
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/pipeline/classic_correspondences.h"
@@ -67,6 +68,7 @@ int main(int argc, char** argv) {
       ("out", "trajectory file to write", cxxopts::value<std::string>())
       ("format", "trajectory format: kitti or tum", cxxopts::value<std::string>()->default_value("kitti"))
       ("device", "cpu or cuda (the model's device)", cxxopts::value<std::string>()->default_value("cpu"))
+      ("no-tf32", "cuda: strict float32 matrix products and convolutions (TensorFloat-32 is the default there)")
       ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
       ("solver", "decoupled (paper Alg. 1) or coupled (Gauss-Newton)", cxxopts::value<std::string>()->default_value("decoupled"))
       ("iterations", "solver iterations per frame (warm-started)", cxxopts::value<int>()->default_value("10"))
@@ -95,6 +97,7 @@ int main(int argc, char** argv) {
     if (device == "cuda" && !torch::cuda::is_available()) {
       throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
     }
+    if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"));
     std::optional<sfvo::pipeline::SfvoModelFile> model;
     if (mode == "model") {
       model = sfvo::pipeline::load_sfvo_model(required(args, "model"), torch::Device(device));

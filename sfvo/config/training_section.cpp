@@ -29,6 +29,7 @@ void read_section(JsonObject& in, TrainingOptions& out) {
   in.read("adam_eps", out.adam_eps);
   in.read("grad_clip_norm", out.grad_clip_norm);
   in.read_choice("mixed_precision", out.mixed_precision, kMixedPrecision);
+  in.read("tf32", out.tf32);
   in.read("seed", out.seed);
   in.read("device", out.device);
   in.read("checkpoint_every_steps", out.checkpoint_every_steps);
@@ -70,6 +71,7 @@ Json write_section(const TrainingOptions& o) {
   j["adam_eps"] = o.adam_eps;
   j["grad_clip_norm"] = o.grad_clip_norm;
   j["mixed_precision"] = to_string(o.mixed_precision);
+  j["tf32"] = o.tf32;
   j["seed"] = o.seed;
   j["device"] = o.device;
   j["checkpoint_every_steps"] = o.checkpoint_every_steps;

@@ -1,6 +1,7 @@
 sfvo_add_library(sfvo_core
   SOURCES
     atomic_file.cpp
+    cuda_math.cpp
     error.cpp
     heap_reuse.cpp
     npy.cpp

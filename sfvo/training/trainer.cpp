@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "sfvo/core/atomic_file.h"
+#include "sfvo/core/cuda_math.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/training/checkpoint.h"
@@ -84,6 +85,7 @@ Trainer::Trainer(TrainingOptions options, std::string resolved_config, std::shar
     throw std::invalid_argument("training.mixed_precision = \"" + to_string(options_.mixed_precision) +
                                 "\" needs a CUDA device, got " + device_.str());
   }
+  if (device_.is_cuda()) configure_cuda_math(options_.tf32);
 }
 
 std::string Trainer::checkpoint_path() const { return options_.output_dir + "/checkpoint.pt"; }

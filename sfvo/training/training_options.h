@@ -58,6 +58,8 @@ struct TrainingOptions {
   /// Clip the global gradient norm to this (0 disables clipping).
   double grad_clip_norm = 1.0;
   MixedPrecision mixed_precision = MixedPrecision::kOff;
+  /// CUDA: TensorFloat-32 matrix products and convolutions for the float32 parts (sfvo/core/cuda_math.h).
+  bool tf32 = true;
   /// Seeds torch's generators and the data order; a run is a function of its config and seed.
   int64_t seed = 42;
   /// "auto" (cuda when visible, else cpu), "cpu", "cuda" or "cuda:N".

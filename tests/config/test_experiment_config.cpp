@@ -44,6 +44,7 @@ TEST_CASE("the resolved config reads back to the same resolved config", "[config
   ExperimentConfig config;
   config.training.lr = 3e-4;
   config.training.mixed_precision = sfvo::training::MixedPrecision::kBf16;
+  config.training.tf32 = false;  // not the default, so a key that is not read back shows
   config.training.scheduler.type = sfvo::training::SchedulerType::kCosine;
   config.training.init.from = sfvo::training::InitFrom::kSfvo;
   config.training.init.checkpoint = "runs/a/checkpoint.pt";
@@ -53,6 +54,7 @@ TEST_CASE("the resolved config reads back to the same resolved config", "[config
   const ExperimentConfig back = load_experiment_config(path);
   CHECK(to_json(back) == to_json(config));
   CHECK(back.training.mixed_precision == sfvo::training::MixedPrecision::kBf16);
+  CHECK_FALSE(back.training.tf32);
   CHECK(back.solver.mode == sfvo::PnpMode::kCoupled);
 }
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "sfvo/core/cuda_math.h"
+
 namespace sfvo::bench {
 
 torch::Device pick_device(const std::string& name) {
@@ -15,10 +17,7 @@ torch::Device pick_device(const std::string& name) {
 }
 
 void configure(const torch::Device& device, bool tf32) {
-  if (!device.is_cuda()) return;
-  at::globalContext().setAllowTF32CuBLAS(tf32);
-  at::globalContext().setAllowTF32CuDNN(tf32);
-  at::globalContext().setBenchmarkCuDNN(true);
+  if (device.is_cuda()) configure_cuda_math(tf32);
 }
 
 model::SfvoInputs make_inputs(int64_t batch, const Size& size, const torch::Device& device) {
