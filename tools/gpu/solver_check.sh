@@ -17,8 +17,8 @@ cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release -DSFVO_WITHOUT_OPENC
 # SFVO_GPU_LEAN=1 builds only what the [cuda] tests and the benchmarks need (a short device lease).
 targets=()
 [ -n "${SFVO_GPU_LEAN:-}" ] && targets=(--target sfvo_bench test_solver test_model test_loss)
-# SFVO_GPU_LEAN=2: the benchmark and the solver tests only, the headline figures only.
-[ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver)
+# SFVO_GPU_LEAN=2: the benchmark, the solver and model tests only, the headline figures only.
+[ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver test_model)
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   grep -E "error|Error" -A5 "$out/build.log" | head -60
   # The profiler's C++ API is the part most likely to differ in a new LibTorch: without it, once more.
