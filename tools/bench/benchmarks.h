@@ -18,6 +18,7 @@ int run_train(int argc, char** argv);
 int run_sfvo(int argc, char** argv);
 int run_e2e(int argc, char** argv);
 int run_matmul(int argc, char** argv);
+int run_attention(int argc, char** argv);
 
 struct Size {
   int64_t height, width;

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
       {"sfvo", sfvo::bench::run_sfvo},
       {"e2e", sfvo::bench::run_e2e},
       {"matmul", sfvo::bench::run_matmul},
+      {"attention", sfvo::bench::run_attention},
 #ifdef SFVO_FULL_BUILD
       {"loader", sfvo::bench::run_loader},
       {"precision", sfvo::bench::run_precision},

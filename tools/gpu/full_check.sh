@@ -70,6 +70,7 @@ stage() {
 }
 stage bench_matmul 30 "$bench" matmul
 stage bench_pnp 60 "$bench" pnp --repeats 50
+stage bench_attention 40 "$bench" attention --tf32
 # auto is the fused solver kernel on CUDA; the exported row runs the inference loader's path. A
 # profiler trace per precision says where the frame's GPU time goes (traces stay here, sums return).
 mkdir -p .device/traces

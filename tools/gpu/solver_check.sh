@@ -52,6 +52,7 @@ stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats "$([ -n "${S
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
   # auto is the fused kernel on CUDA; a profiler trace per precision says where the frame's GPU
   # time goes (the traces stay on the machine, their sums come back).
+  stage bench_attention 40 ./build-gpu/tools/bench/sfvo_bench attention --tf32
   mkdir -p .device/traces
   profile=(--profile .device/traces/e2e --profile-frames 5)
   grep -q "SFVO_BENCH_PROFILER:BOOL=OFF" build-gpu/CMakeCache.txt && profile=()
