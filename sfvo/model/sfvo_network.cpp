@@ -104,13 +104,7 @@ std::pair<torch::Tensor, torch::Tensor> depth_fields(const DenseDirection& d, in
 
 PnpProblem pnp_problem(const SfvoOutput& out) {
   auto direction = [](const DenseDirection& d, const torch::Tensor& w_rotation, const torch::Tensor& w_translation) {
-    Correspondences c;
-    c.points = d.points;
-    c.bearings = d.bearings;
-    c.mask = d.valid;
-    c.rotation_weights = w_rotation.flatten(1);  // [B, h*w]
-    if (w_translation.defined()) c.translation_weights = w_translation.flatten(1);
-    return c;
+    return Correspondences::weighted_by_maps(d.points, d.bearings, d.valid, w_rotation, w_translation);
   };
   PnpProblem problem;
   problem.forward = direction(out.correspondences.forward, out.confidence.rotation_forward,

@@ -190,13 +190,8 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
     }
     // The problem exactly as the network hands it to its solver (model::pnp_problem).
     auto direction = [&](size_t first, const torch::Tensor& rotation, const torch::Tensor& translation) {
-      Correspondences c;
-      c.points = e[first].toTensor();
-      c.bearings = e[first + 1].toTensor();
-      c.mask = e[first + 2].toTensor();
-      c.rotation_weights = rotation.flatten(1);
-      if (translation.defined()) c.translation_weights = translation.flatten(1);
-      return c;
+      return Correspondences::weighted_by_maps(e[first].toTensor(), e[first + 1].toTensor(), e[first + 2].toTensor(),
+                                               rotation, translation);
     };
     PnpProblem problem;
     problem.forward = direction(9, f.rotation_forward, f.translation_forward);

@@ -20,6 +20,20 @@ struct Correspondences {
   torch::Tensor mask;                 ///< optional, bool: false entries are ignored
 
   bool defined() const { return points.defined(); }
+
+  /// Dense correspondences weighted by per-pixel confidence maps, as a network hands them to the
+  /// solver. Shapes: points, bearings [B, N, 3]; mask [B, N]; maps [B, 1, h, w] with h*w = N
+  /// (`translation_map` undefined for a coupled head).
+  static Correspondences weighted_by_maps(torch::Tensor points, torch::Tensor bearings, torch::Tensor mask,
+                                          const torch::Tensor& rotation_map, const torch::Tensor& translation_map) {
+    Correspondences c;
+    c.points = std::move(points);
+    c.bearings = std::move(bearings);
+    c.mask = std::move(mask);
+    c.rotation_weights = rotation_map.flatten(1);
+    if (translation_map.defined()) c.translation_weights = translation_map.flatten(1);
+    return c;
+  }
 };
 
 /// One batch of pose problems for T_next_cur = (R, t), X_next = R X_cur + t.
