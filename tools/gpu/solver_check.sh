@@ -19,6 +19,8 @@ targets=()
 [ -n "${SFVO_GPU_LEAN:-}" ] && targets=(--target sfvo_bench test_solver test_model test_loss)
 # SFVO_GPU_LEAN=2: the benchmark, the solver and model tests only, the headline figures only.
 [ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver test_model)
+# SFVO_GPU_LEAN=3 (a lease of about 5 minutes): the benchmark alone; attention and the e2e profile.
+[ "${SFVO_GPU_LEAN:-}" = 3 ] && targets=(--target sfvo_bench)
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   grep -E "error|Error" -A5 "$out/build.log" | head -60
   # The profiler's C++ API is the part most likely to differ in a new LibTorch: without it, once more.
@@ -27,6 +29,18 @@ if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
 fi
 echo "build ok"
+if [ "${SFVO_GPU_LEAN:-}" = 3 ]; then
+  stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
+  stage bench_attention 30 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
+  mkdir -p .device/traces
+  profile=(--profile .device/traces/e2e --profile-frames 5)
+  grep -q "SFVO_BENCH_PROFILER:BOOL=OFF" build-gpu/CMakeCache.txt && profile=()
+  stage bench_e2e 90 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --warmup 3 --iters 15 "${profile[@]}"
+  python3 tools/gpu/summarise_trace.py .device/traces/e2e.fp32.json .device/traces/e2e.bf16.json \
+    --frames 5 --top 30 --out-dir "$out" || echo "summarise_trace: exit $?"
+  rm -f "$out/configure.log" "$out/build.log"
+  exit 0
+fi
 if [ -z "${SFVO_GPU_LEAN:-}" ]; then
   ctest --test-dir build-gpu -j 8 --output-on-failure >"$out/ctest.log" 2>&1 || true
   tail -5 "$out/ctest.log"
