@@ -1,6 +1,9 @@
 #include "sfvo/training/checkpoint.h"
 
+#include <torch/script.h>
+
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <type_traits>
@@ -347,8 +350,49 @@ CheckpointContents read_checkpoint(const std::string& path) {
                             std::move(reader.entries.floats), std::move(reader.entries.tensors)};
 }
 
+namespace {
+
+// An exported model (sfvo_export) holds the network's parameters and buffers as its own, with "__"
+// for "." in their names and float16 where it was exported so: read them as a checkpoint's model/
+// entries, so that fine-tuning can start from a shipped model. Anything else: nullopt.
+std::optional<Reader> read_exported_weights(const std::string& path) {
+  torch::jit::Module exported;
+  try {
+    exported = torch::jit::load(path, torch::kCPU);
+  } catch (const c10::Error&) {
+    return std::nullopt;  // read_entries says what the file is not
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (!exported.hasattr("sfvo_format_version")) return std::nullopt;
+  Reader reader{path, {}};
+  auto add = [&](const std::string& attribute, const torch::Tensor& value) {
+    std::string name;
+    for (size_t i = 0; i < attribute.size(); ++i) {
+      if (attribute.compare(i, 2, "__") == 0) {
+        name += '.';
+        ++i;
+      } else {
+        name += attribute[i];
+      }
+    }
+    const auto widened = value.scalar_type() == torch::kHalf ? value.to(torch::kFloat) : value;
+    reader.entries.tensors["model/" + name] = widened.detach().clone();
+  };
+  for (const auto& p : exported.named_parameters(/*recurse=*/false)) add(p.name, p.value);
+  for (const auto& b : exported.named_buffers(/*recurse=*/false)) add(b.name, b.value);
+  if (reader.entries.tensors.empty()) throw_input_error(path, "an exported model with no weights: expected its parameters");
+  return reader;
+}
+
+}  // namespace
+
 void load_checkpoint_weights(const std::string& path, torch::nn::Module& module,
                              const std::vector<std::string>& prefixes) {
+  if (auto exported = read_exported_weights(path)) {
+    restore_model(*exported, module, prefixes);
+    return;
+  }
   restore_model(read_entries(path), module, prefixes);
 }
 

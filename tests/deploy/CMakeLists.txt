@@ -3,7 +3,7 @@ sfvo_add_test(test_deploy
     test_export.cpp
     test_shipped_model.cpp
     ../model/sfvo_test_scene.cpp
-  DEPS sfvo::deploy sfvo::pipeline sfvo::dataset sfvo::loss sfvo::model sfvo::core)
+  DEPS sfvo::deploy sfvo::pipeline sfvo::dataset sfvo::training sfvo::loss sfvo::model sfvo::core)
 target_compile_definitions(test_deploy PRIVATE SFVO_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/sfvo_synthetic_small.pt")
 # The Python side of the export check uses Debian's python3-torch (the system interpreter: a
 # pyenv or venv python3 earlier on PATH usually has no torch).

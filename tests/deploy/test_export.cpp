@@ -6,11 +6,13 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
 
 #include "sfvo/core/error.h"
 #include "sfvo/core/npy.h"
 #include "sfvo/deploy/export.h"
 #include "sfvo/pipeline/model_file.h"
+#include "sfvo/training/checkpoint.h"
 #include "tests/model/sfvo_test_scene.h"
 #include "tests/support.h"
 
@@ -307,4 +309,41 @@ TEST_CASE("an export with fp16 weights is half the size and computes what the ro
   REQUIRE(std::system(command.c_str()) == 0);
   CHECK(relative_error(sfvo::read_npy(dir + "/py_t.npy"), expected.pose.t_next_cur) <= 1e-4);  // as above
 #endif
+}
+
+TEST_CASE("training can start from an exported model's weights, fp16 ones widened", "[deploy][export][training]") {
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  const std::string path = export_to_file(net, "init.pt", /*half_weights=*/true);
+  std::map<std::string, torch::Tensor> exported;
+  for (const auto& p : net->named_parameters()) exported[p.key()] = p.value().to(torch::kHalf).to(torch::kFloat);
+
+  torch::manual_seed(99);  // other initial weights
+  sfvo::model::SfvoNetwork fresh(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  sfvo::training::load_checkpoint_weights(path, *fresh);
+  double largest = 0.0;
+  for (const auto& p : fresh->named_parameters()) largest = std::max(largest, sfvo::test::max_abs_diff(p.value(), exported.at(p.key())));
+  CHECK(largest == 0.0);  // the rounded weights exactly: nothing else moved them
+
+  // With prefixes only the UniMatch models come over; the head keeps its own initialisation.
+  torch::manual_seed(99);
+  sfvo::model::SfvoNetwork partial(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  std::map<std::string, torch::Tensor> before;
+  for (const auto& p : partial->named_parameters()) before[p.key()] = p.value().clone();
+  sfvo::training::load_checkpoint_weights(path, *partial, {"stereo.", "flow."});
+  for (const auto& p : partial->named_parameters()) {
+    CAPTURE(p.key());
+    const bool unimatch = p.key().rfind("stereo.", 0) == 0 || p.key().rfind("flow.", 0) == 0;
+    CHECK(sfvo::test::max_abs_diff(p.value(), unimatch ? exported.at(p.key()) : before.at(p.key())) == 0.0);
+  }
+
+  // An export of another architecture is refused by name and shape, before anything is copied.
+  auto options = sfvo::test::tiny_network_options();
+  options.confidence.d_model *= 2;
+  sfvo::model::SfvoNetwork wider(options, sfvo::PnpOptions{});
+  CHECK_THROWS_WITH(sfvo::training::load_checkpoint_weights(path, *wider),
+                    Catch::Contains(path) && Catch::Contains("model/confidence.") && Catch::Contains("expected"));
+  // A file that is neither a checkpoint nor an export still says what it expected.
+  const std::string junk = sfvo::test::make_temp_dir("sfvo_export") + "/junk.pt";
+  std::ofstream(junk) << "not a model";
+  CHECK_THROWS_WITH(sfvo::training::load_checkpoint_weights(junk, *fresh), Catch::Contains(junk));
 }
