@@ -359,10 +359,8 @@ std::optional<Reader> read_exported_weights(const std::string& path) {
   torch::jit::Module exported;
   try {
     exported = torch::jit::load(path, torch::kCPU);
-  } catch (const c10::Error&) {
-    return std::nullopt;  // read_entries says what the file is not
-  } catch (const std::exception&) {
-    return std::nullopt;
+  } catch (const std::exception&) {  // c10::Error among them
+    return std::nullopt;               // read_entries says what the file is not
   }
   if (!exported.hasattr("sfvo_format_version")) return std::nullopt;
   Reader reader{path, {}};

@@ -52,9 +52,10 @@ TrainingProgress load_checkpoint(const std::string& path, torch::nn::Module& mod
 
 /// Copies only the model/ weights of a checkpoint into `module` (training.init.from = "sfvo").
 /// `path` may also be an exported model (sfvo_export, e.g. the shipped one): its weights, float16
-/// ones widened to float32, stand in for the checkpoint's. Same checks as load_checkpoint. With `prefixes`, only the module's entries whose names start
-/// with one of them are loaded (each must be there with its shape) and the checkpoint's other
-/// entries are ignored; a prefix that selects nothing is an error.
+/// ones widened to float32, stand in for the checkpoint's. Same checks as load_checkpoint. With
+/// `prefixes`, only the module's entries whose names start with one of them are loaded (each must
+/// be there with its shape) and the checkpoint's other entries are ignored; a prefix that selects
+/// nothing is an error.
 void load_checkpoint_weights(const std::string& path, torch::nn::Module& module,
                              const std::vector<std::string>& prefixes = {});
 

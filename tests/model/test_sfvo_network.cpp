@@ -5,8 +5,8 @@
 #include <map>
 
 #include "sfvo/core/error.h"
-#include "sfvo/core/torch_compat.h"
 #include "sfvo/core/npy.h"
+#include "sfvo/core/torch_compat.h"
 #include "sfvo/model/sfvo_network.h"
 #include "sfvo/model/sfvo_objective.h"
 #include "sfvo/model/unimatch_import.h"

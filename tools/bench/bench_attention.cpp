@@ -8,11 +8,10 @@
 //   sdpa    our single_head_attention as the networks call it (fused kernels on CUDA), at the
 //           inputs' dtype: fp32, bf16, fp16;
 //   matrix  scores by bmm, softmax, bmm (TF32 products on CUDA with --tf32): the unfused reference.
-// Each row: median ms, GFLOP/s of the two products, peak memory and the largest difference from
+// Each row: median ms, TFLOP/s of the two products, peak memory and the largest difference from
 // the float64 reference of the same inputs.
 #include <cxxopts.hpp>
 
-#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -30,15 +29,8 @@ struct Shape {
   bool masked;
 };
 
-torch::Tensor reference(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, const torch::Tensor& mask) {
-  const auto q64 = q.to(torch::kFloat64), k64 = k.to(torch::kFloat64), v64 = v.to(torch::kFloat64);
-  auto scores = torch::bmm(q64, k64.transpose(1, 2)) / std::sqrt(static_cast<double>(q.size(2)));
-  if (mask.defined()) {
-    const int64_t g = mask.size(0);
-    scores = (scores.view({q.size(0) / g, g, q.size(1), k.size(1)}) + mask.to(torch::kFloat64)).view_as(scores);
-  }
-  return torch::bmm(torch::softmax(scores, -1), v64);
-}
+// The whole score matrix at once: a block larger than any of these shapes' scores.
+constexpr int64_t kWholeMatrix = int64_t{1} << 40;
 
 }  // namespace
 
@@ -79,7 +71,8 @@ int run_attention(int argc, char** argv) {
     if (shape.masked) {  // 4 windows, each a random half of its key pairs masked off
       mask = torch::where(torch::rand({4, shape.l, shape.l}, f32) < 0.5, torch::zeros({}, f32), torch::full({}, -100.0, f32));
     }
-    const auto expected = reference(q, k, v, mask);
+    const auto f64 = [](const torch::Tensor& t) { return t.defined() ? t.to(torch::kFloat64) : t; };
+    const auto expected = unimatch::blockwise_attention(f64(q), f64(k), f64(v), f64(mask), kWholeMatrix);
     const double flops = 4.0 * static_cast<double>(shape.n) * shape.l * shape.l * shape.e;
     auto time_way = [&](const std::string& way, const std::string& dtype_name, auto&& attend) {
       torch::Tensor out = attend();  // warm-up: kernel choice, workspace
@@ -100,8 +93,8 @@ int run_attention(int argc, char** argv) {
       const auto qd = q.to(dtype), kd = k.to(dtype), vd = v.to(dtype);
       time_way("sdpa", name, [&] { return unimatch::single_head_attention(qd, kd, vd, mask); });
     }
-    // The whole score matrix at once: what a bmm-softmax-bmm costs without blocking.
-    time_way("matrix", "fp32", [&] { return unimatch::blockwise_attention(q, k, v, mask, int64_t{1} << 40); });
+    // What a bmm-softmax-bmm costs without blocking.
+    time_way("matrix", "fp32", [&] { return unimatch::blockwise_attention(q, k, v, mask, kWholeMatrix); });
   }
   return 0;
 }
