@@ -11,6 +11,7 @@
 #include "sfvo/config/experiment_config.h"
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
+#include "sfvo/core/exported_names.h"
 #include "sfvo/training/checkpoint.h"
 
 namespace sfvo::deploy {
@@ -28,12 +29,6 @@ void ExportOptions::validate(int64_t divisor) const {
 }
 
 namespace {
-
-std::string attribute_name(std::string name) {
-  std::string out;
-  for (char c : name) out += c == '.' ? std::string("__") : std::string(1, c);
-  return out;
-}
 
 // Traces `fn` on `inputs` with the module as `self` (its attributes become the graph's parameter
 // reads) and adds the graph as method `name`.
@@ -87,8 +82,8 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   torch::jit::Module module("SfvoInference");
   // The module holds the network's own tensors, so the tracer finds each parameter as an attribute
   // of `self` instead of baking it into the graph as a constant.
-  for (const auto& p : network->named_parameters()) module.register_parameter(attribute_name(p.key()), p.value(), false);
-  for (const auto& b : network->named_buffers()) module.register_buffer(attribute_name(b.key()), b.value());
+  for (const auto& p : network->named_parameters()) module.register_parameter(exported_attribute_name(p.key()), p.value(), false);
+  for (const auto& b : network->named_buffers()) module.register_buffer(exported_attribute_name(b.key()), b.value());
   const auto& solver = network->solver()->options();
   module.register_attribute("sfvo_format_version", c10::IntType::get(), kExportFormatVersion);
   module.register_attribute("input_height", c10::IntType::get(), options.height);

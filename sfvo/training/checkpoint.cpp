@@ -10,6 +10,7 @@
 
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
+#include "sfvo/core/exported_names.h"
 #include "sfvo/core/torch_compat.h"
 
 namespace sfvo::training {
@@ -352,8 +353,8 @@ CheckpointContents read_checkpoint(const std::string& path) {
 
 namespace {
 
-// An exported model (sfvo_export) holds the network's parameters and buffers as its own, with "__"
-// for "." in their names and float16 where it was exported so: read them as a checkpoint's model/
+// An exported model (sfvo_export) holds the network's parameters and buffers as its own, under
+// exported_attribute_name and in float16 where it was exported so: read them as a checkpoint's model/
 // entries, so that fine-tuning can start from a shipped model. Anything else: nullopt.
 std::optional<Reader> read_exported_weights(const std::string& path) {
   torch::jit::Module exported;
@@ -365,17 +366,8 @@ std::optional<Reader> read_exported_weights(const std::string& path) {
   if (!exported.hasattr("sfvo_format_version")) return std::nullopt;
   Reader reader{path, {}};
   auto add = [&](const std::string& attribute, const torch::Tensor& value) {
-    std::string name;
-    for (size_t i = 0; i < attribute.size(); ++i) {
-      if (attribute.compare(i, 2, "__") == 0) {
-        name += '.';
-        ++i;
-      } else {
-        name += attribute[i];
-      }
-    }
     const auto widened = value.scalar_type() == torch::kHalf ? value.to(torch::kFloat) : value;
-    reader.entries.tensors["model/" + name] = widened.detach().clone();
+    reader.entries.tensors["model/" + parameter_name_of_exported(attribute)] = widened.detach().clone();
   };
   for (const auto& p : exported.named_parameters(/*recurse=*/false)) add(p.name, p.value);
   for (const auto& b : exported.named_buffers(/*recurse=*/false)) add(b.name, b.value);

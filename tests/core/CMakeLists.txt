@@ -3,4 +3,5 @@ sfvo_add_test(test_core
     test_npy.cpp
     test_atomic_file.cpp
     test_heap_reuse.cpp
+    test_exported_names.cpp
   DEPS sfvo::core)

@@ -42,14 +42,11 @@ int run_attention(int argc, char** argv) {
       ("iters", "timed repetitions", cxxopts::value<int>()->default_value("20"))
       ("h,help", "print this help");
   const auto args = options.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", options.help().c_str());
-    return 0;
-  }
+  if (printed_help(options, args)) return 0;
   const auto device = pick_device(args["device"].as<std::string>());
   const int iters = args["iters"].as<int>();
   if (iters < 1) throw InputError("expected --iters >= 1");
-  configure(device, args.count("tf32") > 0);
+  configure_cuda_math(args.count("tf32") > 0);
   torch::NoGradGuard no_grad;
   const std::vector<Shape> shapes = {{"head", 4, 4800, 32, false},
                                      {"window", 8, 1200, 128, false},

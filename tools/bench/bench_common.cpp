@@ -1,3 +1,4 @@
+#include <cstdio>
 #include <sstream>
 
 #ifdef SFVO_BENCH_CUDA_STATS
@@ -8,6 +9,12 @@
 #include "tools/bench/benchmarks.h"
 
 namespace sfvo::bench {
+
+bool printed_help(cxxopts::Options& options, const cxxopts::ParseResult& args) {
+  if (!args.count("help")) return false;
+  std::printf("%s\n", options.help().c_str());
+  return true;
+}
 
 std::vector<Size> parse_sizes(const std::string& text) {
   std::vector<Size> sizes;

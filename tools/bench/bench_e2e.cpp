@@ -138,12 +138,9 @@ int run_e2e(int argc, char** argv) {
       ("profile-frames", "frames in each profiler trace", cxxopts::value<int>()->default_value("5"))
       ("h,help", "print this help");
   const auto args = options.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", options.help().c_str());
-    return 0;
-  }
+  if (printed_help(options, args)) return 0;
   const auto device = pick_device(args["device"].as<std::string>());
-  configure(device, args.count("tf32") > 0);
+  configure_cuda_math(args.count("tf32") > 0);
   const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
   if (warmup < 0 || iters < 1) throw InputError("expected --warmup >= 0 and --iters >= 1");
   if (args["frames"].as<int64_t>() < 2) throw InputError("expected --frames >= 2");

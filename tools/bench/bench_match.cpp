@@ -76,10 +76,7 @@ int run_match(int argc, char** argv) {
       ("tf32", "allow TF32 matmuls/convolutions on CUDA for fp32")
       ("h,help", "print this help");
   const auto args = options.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", options.help().c_str());
-    return 0;
-  }
+  if (printed_help(options, args)) return 0;
   const auto sizes = parse_sizes(args["sizes"].as<std::string>());
   const bool tf32 = args.count("tf32") > 0;
   std::printf("sfvo_bench match: LibTorch %s, %d CPU threads, TF32 %s\n", compat::torch_version().c_str(),

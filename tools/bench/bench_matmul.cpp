@@ -18,10 +18,7 @@ int run_matmul(int argc, char** argv) {
       ("iters", "timed products", cxxopts::value<int>()->default_value("10"))
       ("h,help", "print this help");
   const auto args = options.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", options.help().c_str());
-    return 0;
-  }
+  if (printed_help(options, args)) return 0;
   const auto device = pick_device(args["device"].as<std::string>());
   const int64_t n = args["side"].as<int64_t>();
   const int iters = args["iters"].as<int>();
@@ -42,7 +39,7 @@ int run_matmul(int argc, char** argv) {
               static_cast<long>(n));
   torch::NoGradGuard no_grad;
   for (const auto& mode : modes) {
-    configure(device, mode.tf32);
+    configure_cuda_math(mode.tf32);
     torch::manual_seed(0);
     const auto opts = torch::TensorOptions().device(device).dtype(mode.dtype);
     const auto a = torch::randn({n, n}, opts), b = torch::randn({n, n}, opts);

@@ -86,10 +86,7 @@ int run_pnp(int argc, char** argv) {
       cxxopts::value<std::string>()->default_value("svd,quaternion"))(
       "no-fused", "leave out the fused solve (one kernel on CUDA, a host loop on the CPU)")("h,help", "usage");
   const auto args = parser.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", parser.help().c_str());
-    return 0;
-  }
+  if (printed_help(parser, args)) return 0;
   const std::string device_flag = args["device"].as<std::string>();
   const int iterations = args["iterations"].as<int>();
   const int repeats = args["repeats"].as<int>();

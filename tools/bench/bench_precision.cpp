@@ -66,10 +66,7 @@ int run_precision(int argc, char** argv) {
       ("iterations", "solver iterations K (0: the checkpoint's)", cxxopts::value<int>()->default_value("0"))
       ("h,help", "print this help");
   const auto args = cli.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", cli.help().c_str());
-    return 0;
-  }
+  if (printed_help(cli, args)) return 0;
   if (!args.count("checkpoint")) throw InputError("--checkpoint: expected an SFVO training checkpoint, got none");
   if (!args.count("root")) throw InputError("--root: expected a dataset root, got none");
   const int iterations = args["iterations"].as<int>(), pairs_asked = args["pairs"].as<int>();
@@ -86,7 +83,7 @@ int run_precision(int argc, char** argv) {
   // fp32 first: the other precisions are compared with its poses.
   std::stable_partition(precisions.begin(), precisions.end(), [](const std::string& p) { return p == "fp32"; });
   const auto device = pick_device(args["device"].as<std::string>());
-  configure(device, args.count("tf32") > 0);
+  configure_cuda_math(args.count("tf32") > 0);
 
   const auto opened = experiment::open_checkpoint_on_sequence(
       args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),

@@ -39,12 +39,9 @@ cxxopts::Options common_options(const std::string& name, const std::string& what
 int run_train(int argc, char** argv) {
   auto options = common_options("sfvo_bench train", "SFVO training step timings", "320x640,352x1216", "4,8");
   const auto args = options.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", options.help().c_str());
-    return 0;
-  }
+  if (printed_help(options, args)) return 0;
   const auto device = pick_device(args["device"].as<std::string>());
-  configure(device, args.count("tf32") > 0);
+  configure_cuda_math(args.count("tf32") > 0);
   std::printf("sfvo_bench train: LibTorch %s, %s, TF32 %s, AdamW, full supervised loss, K = %d\n",
               compat::torch_version().c_str(), device.str().c_str(), args.count("tf32") ? "on" : "off",
               args["iterations"].as<int>());
@@ -103,12 +100,9 @@ int run_train(int argc, char** argv) {
 int run_sfvo(int argc, char** argv) {
   auto options = common_options("sfvo_bench sfvo", "SFVO inference timings per frame pair", "480x640,384x1248", "1");
   const auto args = options.parse(argc, argv);
-  if (args.count("help")) {
-    std::printf("%s\n", options.help().c_str());
-    return 0;
-  }
+  if (printed_help(options, args)) return 0;
   const auto device = pick_device(args["device"].as<std::string>());
-  configure(device, args.count("tf32") > 0);
+  configure_cuda_math(args.count("tf32") > 0);
   std::printf("sfvo_bench sfvo: LibTorch %s, %s, TF32 %s, K = %d, no_grad\n", compat::torch_version().c_str(),
               device.str().c_str(), args.count("tf32") ? "on" : "off", args["iterations"].as<int>());
   PnpOptions solver;

@@ -2,6 +2,7 @@
 
 // One function per `sfvo_bench <name>` subcommand; each parses its own flags and prints figures.
 
+#include <cxxopts.hpp>
 #include <torch/torch.h>
 
 #include <cstdint>
@@ -19,6 +20,9 @@ int run_sfvo(int argc, char** argv);
 int run_e2e(int argc, char** argv);
 int run_matmul(int argc, char** argv);
 int run_attention(int argc, char** argv);
+
+/// Prints the subcommand's help where --help was asked, and says whether it did.
+bool printed_help(cxxopts::Options& options, const cxxopts::ParseResult& args);
 
 struct Size {
   int64_t height, width;

@@ -1,12 +1,12 @@
 // sfvo_bench <benchmark> [flags]: prints measured figures; it asserts nothing.
+#include <cxxopts.hpp>
+
 #include <cstdio>
-#include <exception>
 #include <functional>
 #include <map>
 #include <string>
 
-#include "sfvo/core/error.h"
-#include "sfvo/core/heap_reuse.h"
+#include "sfvo/core/cli_main.h"
 #include "tools/bench/benchmarks.h"
 
 int main(int argc, char** argv) {
@@ -30,17 +30,9 @@ int main(int argc, char** argv) {
     return 2;
   };
   if (argc < 2) return usage();
-  // The figures are those of the programs, which all run with it (run_main).
-  sfvo::keep_freed_memory_for_reuse();
   const auto found = benchmarks.find(argv[1]);
   if (found == benchmarks.end()) return usage();
-  try {
-    return found->second(argc - 1, argv + 1);
-  } catch (const sfvo::InputError& error) {
-    std::fprintf(stderr, "sfvo_bench: %s\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "sfvo_bench: %s\n", error.what());
-    return 1;
-  }
+  // The figures are those of the programs, which all run under run_main (its heap setting included).
+  return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_bench",
+                                                        [&] { return found->second(argc - 1, argv + 1); });
 }

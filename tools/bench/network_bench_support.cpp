@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include "sfvo/core/cuda_math.h"
-
 namespace sfvo::bench {
 
 torch::Device pick_device(const std::string& name) {
@@ -14,10 +12,6 @@ torch::Device pick_device(const std::string& name) {
     return torch::kCPU;
   }
   throw InputError("expected --device cpu, cuda or auto, got '" + name + "'");
-}
-
-void configure(const torch::Device& device, bool tf32) {
-  if (device.is_cuda()) configure_cuda_math(tf32);
 }
 
 model::SfvoInputs make_inputs(int64_t batch, const Size& size, const torch::Device& device) {

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "sfvo/core/cuda_math.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/model/sfvo_network.h"
@@ -15,8 +16,6 @@ namespace sfvo::bench {
 
 /// "cpu", "cuda" or "auto" (CUDA where visible). Throws InputError otherwise.
 torch::Device pick_device(const std::string& name);
-/// TF32 for cuBLAS and cuDNN as asked, cuDNN autotuning on (CUDA only).
-void configure(const torch::Device& device, bool tf32);
 /// A frame pair of random textures with KITTI-like intrinsics (f = 0.9 W) and a 0.54 m baseline.
 model::SfvoInputs make_inputs(int64_t batch, const Size& size, const torch::Device& device);
 double median(std::vector<double> values);
