@@ -55,12 +55,26 @@ add_library(sfvo_pch STATIC ${PROJECT_SOURCE_DIR}/cmake/pch_anchor.cpp)
 target_link_libraries(sfvo_pch PUBLIC sfvo_options sfvo_torch)
 target_precompile_headers(sfvo_pch PRIVATE <torch/torch.h> <vector> <string> <memory>)
 
+# Unity builds: each target's sources compiled a batch at a time as one translation unit. With
+# the LibTorch PCH a translation unit still costs 6-8 s before its own code (GCC instantiates and
+# optimises what the LibTorch headers use, again in every unit: an empty one takes 6.3 s at -O2),
+# so one unit per source file spent half the build on that. Off for quicker single-file rebuilds.
+option(SFVO_UNITY_BUILD "Compile each target's sources in batches (faster full builds)" ON)
+set(SFVO_UNITY_BATCH_SIZE 8 CACHE STRING "Sources per unity translation unit")
+
+function(_sfvo_target_defaults name)
+  target_precompile_headers(${name} REUSE_FROM sfvo_pch)
+  if(SFVO_UNITY_BUILD)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${SFVO_UNITY_BATCH_SIZE})
+  endif()
+endfunction()
+
 # sfvo_add_library(NAME sources... DEPS targets...): a library of the sfvo/ tree, sharing the PCH.
 function(sfvo_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
   target_link_libraries(${name} PUBLIC sfvo_options sfvo_torch ${ARG_DEPS})
-  target_precompile_headers(${name} REUSE_FROM sfvo_pch)
+  _sfvo_target_defaults(${name})
 endfunction()
 
 # sfvo_add_executable(NAME sources... DEPS targets...): a thin program over the libraries.
@@ -68,5 +82,5 @@ function(sfvo_add_executable name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE sfvo_options sfvo_torch ${ARG_DEPS})
-  target_precompile_headers(${name} REUSE_FROM sfvo_pch)
+  _sfvo_target_defaults(${name})
 endfunction()

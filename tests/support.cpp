@@ -11,6 +11,10 @@ namespace sfvo::test {
 
 std::string shared_path(const std::string& relative) { return std::string(SFVO_SHARED_DIR) + "/" + relative; }
 
+std::string unimatch_fixture(const std::string& task, const std::string& file) {
+  return shared_path("fixtures/unimatch/" + task + "/" + file);
+}
+
 std::string make_temp_dir(const std::string& prefix) {
   static std::atomic<int> counter{0};
   const auto dir = std::filesystem::temp_directory_path() /

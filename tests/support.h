@@ -15,6 +15,12 @@ std::string make_temp_dir(const std::string& prefix);
 /// True when CUDA tests can run; otherwise logs why they are skipped.
 bool cuda_or_skip();
 
+/// float64 on the CPU, the precision of reference computations.
+inline const torch::TensorOptions kF64 = torch::TensorOptions().dtype(torch::kFloat64);
+
+/// Path of a file of the official UniMatch fixtures: fixtures/unimatch/<task>/<file>.
+std::string unimatch_fixture(const std::string& task, const std::string& file);
+
 /// Largest absolute difference between two tensors of the same shape (as double).
 double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b);
 

@@ -19,7 +19,7 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-Json number(double value) { return std::isfinite(value) ? Json(value) : Json(nullptr); }
+Json finite_or_null(double value) { return std::isfinite(value) ? Json(value) : Json(nullptr); }
 double number_of(const Json& value) {
   return value.is_number() ? value.get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
@@ -30,11 +30,11 @@ Json to_json(const StepRecord& r) {
   j["iteration"] = r.iteration;
   j["step"] = r.step;
   j["epoch"] = r.epoch;
-  j["total"] = number(r.total);
+  j["total"] = finite_or_null(r.total);
   j["terms"] = Json::object();
-  for (const auto& [name, value] : r.terms) j["terms"][name] = number(value);
+  for (const auto& [name, value] : r.terms) j["terms"][name] = finite_or_null(value);
   j["lr"] = r.lr;
-  j["grad_norm"] = number(r.grad_norm);
+  j["grad_norm"] = finite_or_null(r.grad_norm);
   j["samples_per_s"] = r.samples_per_s;
   j["skipped"] = r.skipped;
   if (r.skipped) j["skip_reason"] = r.skip_reason;
@@ -99,7 +99,7 @@ void TrainingLog::write_validation(int64_t epoch, int64_t step, const std::vecto
   j["epoch"] = epoch;
   j["step"] = step;
   j["metrics"] = Json::object();
-  for (const auto& [name, value] : metrics) j["metrics"][name] = number(value);
+  for (const auto& [name, value] : metrics) j["metrics"][name] = finite_or_null(value);
   out_ << j.dump() << '\n';
   out_.flush();
   ++lines_;

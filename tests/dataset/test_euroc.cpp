@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kData = SFVO_DATASET_TEST_DATA "/euroc";
+const std::string kEurocData = SFVO_DATASET_TEST_DATA "/euroc";
 
 double rotation_angle(const Eigen::Matrix3d& R) {
   return std::acos(std::clamp((R.trace() - 1.0) / 2.0, -1.0, 1.0));
@@ -42,7 +42,7 @@ double ncc(const cv::Mat& a, int x0, int y0, const cv::Mat& b, int x1, int y1) {
 }  // namespace
 
 TEST_CASE("EuRoC sensor.yaml in the real layout gives intrinsics, distortion and T_BS", "[dataset][euroc]") {
-  const EurocCameraInfo info = read_euroc_sensor_yaml(kData + "/sensor_cam0.yaml");
+  const EurocCameraInfo info = read_euroc_sensor_yaml(kEurocData + "/sensor_cam0.yaml");
   CHECK(info.model.size == cv::Size(752, 480));
   CHECK(info.model.fx == 458.654);
   CHECK(info.model.cy == 248.375);
@@ -56,7 +56,7 @@ TEST_CASE("EuRoC sensor.yaml in the real layout gives intrinsics, distortion and
 TEST_CASE("EuRoC csv files with their headers and CRLF line ends parse", "[dataset][euroc]") {
   const std::string dir = sfvo::test::make_temp_dir("euroc_csv");
   fs::create_directories(dir + "/data");
-  fs::copy_file(kData + "/data.csv", dir + "/data.csv");
+  fs::copy_file(kEurocData + "/data.csv", dir + "/data.csv");
   for (const char* name : {"1403636579763555584.png", "1403636579813555584.png", "1403636579863555584.png"}) {
     cv::imwrite(dir + "/data/" + name, cv::Mat(4, 4, CV_8UC1, cv::Scalar(1)));
   }
@@ -64,7 +64,7 @@ TEST_CASE("EuRoC csv files with their headers and CRLF line ends parse", "[datas
   REQUIRE(images.size() == 3);
   CHECK(images[1].timestamp_ns == 1403636579813555584);
   CHECK(images[1].path == dir + "/data/1403636579813555584.png");
-  const auto gt = read_euroc_ground_truth(kData + "/groundtruth.csv");
+  const auto gt = read_euroc_ground_truth(kEurocData + "/groundtruth.csv");
   REQUIRE(gt.size() == 3);
   CHECK(gt[1].timestamp_ns == 1403636579763555584);
   CHECK(gt[1].T_w_x.translation().z() == Approx(0.787350));
@@ -74,19 +74,19 @@ TEST_CASE("EuRoC csv files with their headers and CRLF line ends parse", "[datas
 }
 
 TEST_CASE("EuRoC bad input names the file and line", "[dataset][euroc][bad-input]") {
-  CHECK_THROWS_WITH(read_euroc_sensor_yaml(kData + "/sensor_nan.yaml"),
+  CHECK_THROWS_WITH(read_euroc_sensor_yaml(kEurocData + "/sensor_nan.yaml"),
                     Catch::Contains("sensor_nan.yaml:19: expected a finite number in intrinsics"));
-  CHECK_THROWS_WITH(read_euroc_sensor_yaml(kData + "/sensor_short.yaml"),
+  CHECK_THROWS_WITH(read_euroc_sensor_yaml(kEurocData + "/sensor_short.yaml"),
                     Catch::Contains("sensor_short.yaml:21: expected 4 numbers for distortion_coefficients, got 3"));
   const std::string dir = sfvo::test::make_temp_dir("euroc_bad");
   fs::create_directories(dir + "/data");
-  fs::copy_file(kData + "/data_backwards.csv", dir + "/data.csv");
+  fs::copy_file(kEurocData + "/data_backwards.csv", dir + "/data.csv");
   for (const char* name : {"1403636579763555584.png", "1403636579813555584.png", "1403636579863555584.png"}) {
     cv::imwrite(dir + "/data/" + name, cv::Mat(4, 4, CV_8UC1, cv::Scalar(1)));
   }
   CHECK_THROWS_WITH(read_euroc_image_list(dir + "/data.csv"),
                     Catch::Contains("data.csv:4: expected timestamps increasing"));
-  fs::copy_file(kData + "/data.csv", dir + "/data.csv", fs::copy_options::overwrite_existing);
+  fs::copy_file(kEurocData + "/data.csv", dir + "/data.csv", fs::copy_options::overwrite_existing);
   fs::remove(dir + "/data/1403636579813555584.png");
   CHECK_THROWS_WITH(read_euroc_image_list(dir + "/data.csv"),
                     Catch::Contains("data.csv:3: expected an existing image") && Catch::Contains("1403636579813555584.png"));

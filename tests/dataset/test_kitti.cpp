@@ -13,7 +13,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kData = SFVO_DATASET_TEST_DATA "/kitti";
+const std::string kKittiData = SFVO_DATASET_TEST_DATA "/kitti";
 
 // A KITTI root with sequence 00 made of the hand-written calib/times/poses and small images.
 std::string make_kitti_root(const std::string& calib, const std::string& times, bool colour, bool gray,
@@ -22,9 +22,9 @@ std::string make_kitti_root(const std::string& calib, const std::string& times, 
   const fs::path seq = fs::path(root) / "sequences" / "00";
   for (const char* sub : {"image_0", "image_1", "image_2", "image_3"}) fs::create_directories(seq / sub);
   fs::create_directories(fs::path(root) / "poses");
-  fs::copy_file(kData + "/" + calib, seq / "calib.txt");
-  fs::copy_file(kData + "/" + times, seq / "times.txt");
-  fs::copy_file(kData + "/poses_00.txt", fs::path(root) / "poses" / "00.txt");
+  fs::copy_file(kKittiData + "/" + calib, seq / "calib.txt");
+  fs::copy_file(kKittiData + "/" + times, seq / "times.txt");
+  fs::copy_file(kKittiData + "/poses_00.txt", fs::path(root) / "poses" / "00.txt");
   cv::Mat gray_image(24, 40, CV_8UC1);
   cv::randu(gray_image, 0, 255);
   cv::Mat colour_image(24, 40, CV_8UC3);
@@ -47,7 +47,7 @@ std::string make_kitti_root(const std::string& calib, const std::string& times, 
 }  // namespace
 
 TEST_CASE("KITTI calibration gives focal, principal point and baselines of both pairs", "[dataset][kitti]") {
-  const KittiCalibration calib = read_kitti_calibration(kData + "/calib_00.txt");
+  const KittiCalibration calib = read_kitti_calibration(kKittiData + "/calib_00.txt");
   REQUIRE(calib.Tr.has_value());
   CHECK((*calib.Tr)(2, 0) == Approx(9.999738645903e-01));
   const auto gray = calib.stereo(KittiCamera::kGray);
@@ -83,7 +83,7 @@ TEST_CASE("KITTI colour poses are moved from cam0 to cam2 with the calibration",
   const std::string root = make_kitti_root("calib_00.txt", "times_00.txt", true, false);
   const KittiSequence seq(root, "00", KittiCamera::kColor);
   CHECK(seq.frame(0).left.type() == CV_8UC3);
-  const auto T_w_c0 = read_kitti_poses(kData + "/poses_00.txt");
+  const auto T_w_c0 = read_kitti_poses(kKittiData + "/poses_00.txt");
   const Eigen::Isometry3d T_c0_c2 = seq.calibration().T_c0_cam(2);
   for (size_t i = 0; i < seq.size(); ++i) {
     CHECK((seq.T_w_c(i).matrix() - (T_w_c0[i] * T_c0_c2).matrix()).cwiseAbs().maxCoeff() < 1e-12);
@@ -105,14 +105,14 @@ TEST_CASE("KITTI sequence without poses runs without ground truth", "[dataset][k
 
 TEST_CASE("KITTI bad input names the file and line", "[dataset][kitti][bad-input]") {
   SECTION("a calib line with too few numbers") {
-    CHECK_THROWS_WITH(read_kitti_calibration(kData + "/calib_short_line.txt"),
+    CHECK_THROWS_WITH(read_kitti_calibration(kKittiData + "/calib_short_line.txt"),
                       Catch::Contains("calib_short_line.txt:3: expected 12 numbers for P2, got 11"));
   }
   SECTION("NaN in a calib line") {
-    CHECK_THROWS_WITH(read_kitti_calibration(kData + "/calib_nan.txt"), Catch::Contains("calib_nan.txt:4:"));
+    CHECK_THROWS_WITH(read_kitti_calibration(kKittiData + "/calib_nan.txt"), Catch::Contains("calib_nan.txt:4:"));
   }
   SECTION("timestamps going backwards") {
-    CHECK_THROWS_WITH(read_kitti_times(kData + "/times_backwards.txt"),
+    CHECK_THROWS_WITH(read_kitti_times(kKittiData + "/times_backwards.txt"),
                       Catch::Contains("times_backwards.txt:3: expected timestamps increasing"));
   }
   SECTION("a missing sequence folder") {

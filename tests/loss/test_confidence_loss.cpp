@@ -3,12 +3,13 @@
 #include <cmath>
 
 #include "sfvo/loss/confidence_loss.h"
+#include "tests/support.h"
 
 using namespace sfvo::loss;
 
 namespace {
 
-const auto kF64 = torch::TensorOptions().dtype(torch::kFloat64);
+using sfvo::test::kF64;
 
 torch::Tensor rz90() { return torch::tensor({0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0}, kF64).view({1, 3, 3}); }
 

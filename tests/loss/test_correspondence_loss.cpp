@@ -4,12 +4,13 @@
 
 #include "sfvo/loss/correspondence_loss.h"
 #include "sfvo/loss/sfvo_loss.h"
+#include "tests/support.h"
 
 using namespace sfvo::loss;
 
 namespace {
 
-const auto kF64 = torch::TensorOptions().dtype(torch::kFloat64);
+using sfvo::test::kF64;
 
 CorrespondenceInputs constant_frames(int64_t H, int64_t W, int64_t h, int64_t w) {
   CorrespondenceInputs in;

@@ -9,7 +9,7 @@ using sfvo::loss::ssim;
 using sfvo::loss::ssim_loss_map;
 
 namespace {
-const auto kF64 = torch::TensorOptions().dtype(torch::kFloat64);
+using sfvo::test::kF64;
 }
 
 TEST_CASE("SSIM of an image with itself is 1 and its loss 0", "[loss][ssim]") {

@@ -3,12 +3,13 @@
 #include <cmath>
 
 #include "sfvo/loss/pose_loss.h"
+#include "tests/support.h"
 
 using sfvo::loss::rotation_angle;
 
 namespace {
 
-const auto kF64 = torch::TensorOptions().dtype(torch::kFloat64);
+using sfvo::test::kF64;
 
 // Rotation by `angle` about the unit `axis` (Rodrigues), [3, 3] float64.
 torch::Tensor rotation(double angle, std::array<double, 3> axis) {

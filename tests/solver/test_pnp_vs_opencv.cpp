@@ -12,7 +12,7 @@ using namespace sfvo::test;
 
 namespace {
 
-PnpSolver make_solver(int iterations) {
+PnpSolver outlier_study_solver(int iterations) {
   PnpOptions options;
   options.iterations = iterations;
   return PnpSolver(options);
@@ -36,11 +36,11 @@ TEST_CASE("weights that down-weight outliers keep the solver accurate under nois
   torch::manual_seed(12);
   corrupt_observations(uniform.problem.forward, noise_px, 0.3, focal, 1.0);
   corrupt_observations(uniform.problem.backward, noise_px, 0.3, focal, 1.0);
-  const auto solution = make_solver(20)->forward(data.problem);
+  const auto solution = outlier_study_solver(20)->forward(data.problem);
   const auto rot_err = rotation_error_deg(solution.R_next_cur, data.R_true);
   const auto trans_err = translation_error_m(solution.t_next_cur, data.t_true);
 
-  const auto unweighted = make_solver(20)->forward(uniform.problem);
+  const auto unweighted = outlier_study_solver(20)->forward(uniform.problem);
   const auto rot_err_unweighted = rotation_error_deg(unweighted.R_next_cur, data.R_true);
   const auto trans_err_unweighted = translation_error_m(unweighted.t_next_cur, data.t_true);
 

@@ -10,12 +10,12 @@ namespace {
 
 // B copies of one pose problem whose 3D points carry isotropic Gaussian noise of sigma metres
 // (bearings exact): the object-space residuals then have exactly the noise model of the covariance.
-struct NoisyProblems {
+struct PerturbedProblems {
   PnpProblem problem;
   torch::Tensor R_true, t_true;  // [B, 3, 3], [B, 3]
 };
 
-NoisyProblems noisy_problems(int64_t batch, int64_t points, double sigma) {
+PerturbedProblems perturbed_problems(int64_t batch, int64_t points, double sigma) {
   SyntheticSpec spec;
   spec.batch = 1;
   spec.points = points;
@@ -24,7 +24,7 @@ NoisyProblems noisy_problems(int64_t batch, int64_t points, double sigma) {
   spec.max_angle_deg = 5.0;
   spec.max_translation_m = 1.0;
   const auto clean = make_problem(spec);
-  NoisyProblems out;
+  PerturbedProblems out;
   out.R_true = clean.R_true.expand({batch, 3, 3}).contiguous();
   out.t_true = clean.t_true.expand({batch, 3}).contiguous();
   auto noisy = [&](const Correspondences& c) {
@@ -39,7 +39,7 @@ NoisyProblems noisy_problems(int64_t batch, int64_t points, double sigma) {
   return out;
 }
 
-PnpSolution solve(const NoisyProblems& p) {
+PnpSolution solve(const PerturbedProblems& p) {
   PnpOptions options;
   options.mode = PnpMode::kCoupled;
   options.iterations = 15;
@@ -47,7 +47,7 @@ PnpSolution solve(const NoisyProblems& p) {
 }
 
 double predicted_trace(int64_t points, double sigma) {
-  const auto p = noisy_problems(8, points, sigma);
+  const auto p = perturbed_problems(8, points, sigma);
   const auto s = solve(p);
   const auto cov = pose_covariance(p.problem, s.R_next_cur, s.t_next_cur);
   REQUIRE(cov.valid.all().item<bool>());
@@ -59,7 +59,7 @@ double predicted_trace(int64_t points, double sigma) {
 TEST_CASE("pose covariance matches the spread of solutions over noisy draws", "[solver][covariance]") {
   torch::manual_seed(11);
   const int64_t draws = 400;
-  const auto p = noisy_problems(draws, 150, 0.02);
+  const auto p = perturbed_problems(draws, 150, 0.02);
   const auto s = solve(p);
   REQUIRE(s.valid.all().item<bool>());
   const auto phi = so3_log(torch::bmm(s.R_next_cur, p.R_true.transpose(1, 2)));  // left perturbation
@@ -92,7 +92,7 @@ TEST_CASE("pose covariance shrinks with more points and grows with noise", "[sol
 
 TEST_CASE("pose covariance is invalid and zero for too few correspondences", "[solver][covariance]") {
   torch::manual_seed(13);
-  const auto p = noisy_problems(2, 150, 0.02);
+  const auto p = perturbed_problems(2, 150, 0.02);
   PnpProblem tiny;
   tiny.forward = {p.problem.forward.points.narrow(1, 0, 2), p.problem.forward.bearings.narrow(1, 0, 2),
                   p.problem.forward.rotation_weights.narrow(1, 0, 2), {}, {}};

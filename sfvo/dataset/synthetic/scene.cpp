@@ -1,19 +1,16 @@
 #include "sfvo/dataset/synthetic/scene.h"
 
-#include "sfvo/dataset/synthetic/trajectory.h"
-
 #include <algorithm>
 #include <cmath>
 #include <random>
+
+#include "sfvo/dataset/synthetic/random_draw.h"
+#include "sfvo/dataset/synthetic/trajectory.h"
 
 namespace sfvo::dataset::synthetic {
 namespace {
 
 constexpr double kMinT = 1e-6;
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
 
 // Slab test in the box frame; returns the entry (outside) or exit (inside) parameter and face axis.
 bool intersect_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& h, bool inside,

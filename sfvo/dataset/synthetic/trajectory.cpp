@@ -4,15 +4,13 @@
 #include <random>
 #include <stdexcept>
 
+#include "sfvo/dataset/synthetic/random_draw.h"
+
 namespace sfvo::dataset::synthetic {
 namespace {
 
 constexpr double kCameraHeightM = 1.65;
 constexpr double kTwoPi = 6.283185307179586;
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
 
 // Camera rotation whose z axis is `forward` and whose y axis is as close to world-down as possible.
 Eigen::Matrix3d look_rotation(const Eigen::Vector3d& forward) {
