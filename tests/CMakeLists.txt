@@ -6,6 +6,8 @@ get_filename_component(_sfvo_default_shared "${PROJECT_SOURCE_DIR}/../shared" AB
 set(SFVO_SHARED_DIR "${_sfvo_default_shared}" CACHE PATH "The shared fixtures folder")
 sfvo_add_library(sfvo_test_main SOURCES main.cpp support.cpp DEPS Catch2::Catch2 sfvo::core)
 target_compile_definitions(sfvo_test_main PUBLIC SFVO_SHARED_DIR="${SFVO_SHARED_DIR}")
+# Catch2's runner is compiled where CATCH_CONFIG_RUNNER is defined before its header: never batched.
+set_source_files_properties(main.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # sfvo_add_test(NAME sources... DEPS targets...): one Catch2 executable per module. On a LibTorch
 # without CUDA the [cuda] cases are not registered with CTest at all; on a CUDA build they are,

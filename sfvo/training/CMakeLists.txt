@@ -10,6 +10,8 @@ sfvo_add_library(sfvo_training
     trainer.cpp
   DEPS sfvo::loss sfvo::core nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 add_library(sfvo::training ALIAS sfvo_training)
+# distributed.cpp sets c10d's USE_C10D_* macros before its headers: never batched with other sources.
+set_source_files_properties(distributed.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # c10d's Gloo process group needs Gloo's headers (Debian: libgloo-dev). NCCL is used where LibTorch
 # is a CUDA build and nccl.h is found (PyTorch's wheels ship it under nvidia/nccl). Without Gloo's
