@@ -23,9 +23,10 @@ targets=()
 [ "${SFVO_GPU_LEAN:-}" = 3 ] && targets=(--target sfvo_bench)
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   grep -E "error|Error" -A5 "$out/build.log" | head -60
-  # The profiler's C++ API is the part most likely to differ in a new LibTorch: without it, once more.
-  echo "build failed; again without sfvo_bench's profiler"
-  cmake -S . -B build-gpu -DSFVO_BENCH_PROFILER=OFF >>"$out/configure.log" 2>&1
+  # The profiler's C++ API is the part most likely to differ in a new LibTorch, and unity batches
+  # the likeliest to meet a CUDA-only name clash: without both, once more.
+  echo "build failed; again without sfvo_bench's profiler and unity batches"
+  cmake -S . -B build-gpu -DSFVO_BENCH_PROFILER=OFF -DSFVO_UNITY_BUILD=OFF >>"$out/configure.log" 2>&1
   cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
 fi
 echo "build ok"
