@@ -3,10 +3,12 @@
 #include <atomic>
 #include <csignal>
 
+#include <unistd.h>
+
 namespace sfvo::training {
 namespace {
 
-// Lock-free atomics are async-signal-safe; the handler does nothing else.
+// Lock-free atomics and write(2) are async-signal-safe; the handler uses nothing else.
 std::atomic<bool> g_stop{false};
 
 extern "C" void on_stop_signal(int signal) {
@@ -16,6 +18,12 @@ extern "C" void on_stop_signal(int signal) {
     return;
   }
   g_stop.store(true);
+  // A user who pressed Ctrl-C learns that the run is not stuck, and what a second press costs.
+  static const char kNotice[] =
+      "\nstop requested: the checkpoint is written after this step; a second signal stops at once, "
+      "without it\n";
+  const ssize_t ignored = ::write(STDERR_FILENO, kNotice, sizeof(kNotice) - 1);
+  (void)ignored;
 }
 
 }  // namespace
