@@ -12,6 +12,8 @@
 
 namespace {
 
+using sfvo::test::unimatch_fixture;
+
 // CUDA runs other float32 kernels (cuDNN convolutions, fused attention) in another order than the
 // CPU. The fixture README: outputs move by about 5e-3 px when an input is scaled by 1 + 1e-5, so
 // operation order alone stays far below 1e-2 px. Measured on the H100 (session 5, TF32 off):
@@ -23,7 +25,7 @@ sfvo::unimatch::UniMatch fixture_model(sfvo::unimatch::Task task, const torch::D
   sfvo::unimatch::UniMatchOptions options;
   options.task = task;
   sfvo::unimatch::UniMatch model(options);
-  const auto path = sfvo::test::unimatch_fixture(sfvo::unimatch::to_string(task), "checkpoint.pth");
+  const auto path = unimatch_fixture(sfvo::unimatch::to_string(task), "checkpoint.pth");
   sfvo::checkpoint::load_into(*model, sfvo::checkpoint::load_state_dict(path), path);
   model->eval();
   model->to(device);
@@ -34,7 +36,7 @@ sfvo::unimatch::UniMatch fixture_model(sfvo::unimatch::Task task, const torch::D
 std::pair<torch::Tensor, torch::Tensor> model_inputs(sfvo::unimatch::Task task, int64_t h, int64_t w) {
   const auto name = sfvo::unimatch::to_string(task);
   auto prepare = [&](const std::string& file) {
-    auto image = sfvo::read_npy(sfvo::test::unimatch_fixture(name, file)).to(torch::kFloat32);
+    auto image = sfvo::read_npy(unimatch_fixture(name, file)).to(torch::kFloat32);
     if (image.size(2) != h || image.size(3) != w) {
       image = torch::nn::functional::interpolate(
           image, torch::nn::functional::InterpolateFuncOptions().size(std::vector<int64_t>{h, w}).mode(torch::kBilinear).align_corners(false));
@@ -62,14 +64,14 @@ TEST_CASE("on CUDA the model reproduces the official outputs of both tasks", "[m
     const auto name = sfvo::unimatch::to_string(task);
     CAPTURE(name);
     auto model = fixture_model(task, cuda);
-    const auto a = sfvo::read_npy(sfvo::test::unimatch_fixture(name, "model_input0.npy")).to(torch::kFloat32);
-    const auto b = sfvo::read_npy(sfvo::test::unimatch_fixture(name, "model_input1.npy")).to(torch::kFloat32);
+    const auto a = sfvo::read_npy(unimatch_fixture(name, "model_input0.npy")).to(torch::kFloat32);
+    const auto b = sfvo::read_npy(unimatch_fixture(name, "model_input1.npy")).to(torch::kFloat32);
     const auto out = model->forward(a.to(cuda), b.to(cuda), request_for(task));
-    const double matching = sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(sfvo::test::unimatch_fixture(name, "matching_1_8.npy")));
+    const double matching = sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(unimatch_fixture(name, "matching_1_8.npy")));
     const double propagated =
-        sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(sfvo::test::unimatch_fixture(name, "propagated_1_8.npy")));
+        sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture(name, "propagated_1_8.npy")));
     const auto full_res = task == sfvo::unimatch::Task::kStereo ? out.full_res.squeeze(1) : out.full_res;
-    const double full = sfvo::test::max_abs_diff(full_res, sfvo::read_npy(sfvo::test::unimatch_fixture(name, "final_full_res.npy")));
+    const double full = sfvo::test::max_abs_diff(full_res, sfvo::read_npy(unimatch_fixture(name, "final_full_res.npy")));
     INFO("max |CUDA - official|: matching " << matching << ", propagated " << propagated << ", full " << full);
     CHECK(matching < kCudaEighthTolerance);
     CHECK(propagated < kCudaEighthTolerance);

@@ -14,6 +14,8 @@
 
 namespace {
 
+using sfvo::test::unimatch_fixture;
+
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
@@ -22,28 +24,28 @@ std::string read_file(const std::string& path) {
 }  // namespace
 
 TEST_CASE("the matcher reproduces the fixture's full-resolution flow from the PNG files", "[model][matcher]") {
-  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kFlow, sfvo::test::unimatch_fixture("flow", "checkpoint.pth"), torch::kCPU);
-  const auto result = matcher.match(sfvo::unimatch::read_rgb_image(sfvo::test::unimatch_fixture("flow", "image0.png")),
-                                    sfvo::unimatch::read_rgb_image(sfvo::test::unimatch_fixture("flow", "image1.png")), true, true);
+  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kFlow, unimatch_fixture("flow", "checkpoint.pth"), torch::kCPU);
+  const auto result = matcher.match(sfvo::unimatch::read_rgb_image(unimatch_fixture("flow", "image0.png")),
+                                    sfvo::unimatch::read_rgb_image(unimatch_fixture("flow", "image1.png")), true, true);
   REQUIRE(result.outputs.size() == 2);
-  const auto expected = sfvo::read_npy(sfvo::test::unimatch_fixture("flow", "final_full_res.npy"));  // [2, 2, H, W]
+  const auto expected = sfvo::read_npy(unimatch_fixture("flow", "final_full_res.npy"));  // [2, 2, H, W]
   CHECK(sfvo::test::max_abs_diff(result.outputs[0], expected[0]) < 1e-2);
   CHECK(sfvo::test::max_abs_diff(result.outputs[1], expected[1]) < 1e-2);
 }
 
 TEST_CASE("the matcher normalises stereo images before the model, as the official demo", "[model][matcher]") {
-  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kStereo, sfvo::test::unimatch_fixture("stereo", "checkpoint.pth"), torch::kCPU);
-  const auto eighth = matcher.match(sfvo::unimatch::read_rgb_image(sfvo::test::unimatch_fixture("stereo", "image0.png")),
-                                    sfvo::unimatch::read_rgb_image(sfvo::test::unimatch_fixture("stereo", "image1.png")), false, false);
+  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kStereo, unimatch_fixture("stereo", "checkpoint.pth"), torch::kCPU);
+  const auto eighth = matcher.match(sfvo::unimatch::read_rgb_image(unimatch_fixture("stereo", "image0.png")),
+                                    sfvo::unimatch::read_rgb_image(unimatch_fixture("stereo", "image1.png")), false, false);
   REQUIRE(eighth.outputs.size() == 1);
-  CHECK(sfvo::test::max_abs_diff(eighth.outputs[0], sfvo::read_npy(sfvo::test::unimatch_fixture("stereo", "propagated_1_8.npy"))[0]) < 1e-3);
+  CHECK(sfvo::test::max_abs_diff(eighth.outputs[0], sfvo::read_npy(unimatch_fixture("stereo", "propagated_1_8.npy"))[0]) < 1e-3);
 }
 
 TEST_CASE("inputs of a size that is not a multiple of 16 are padded and cropped back", "[model][matcher]") {
-  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kFlow, sfvo::test::unimatch_fixture("flow", "checkpoint.pth"), torch::kCPU);
+  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kFlow, unimatch_fixture("flow", "checkpoint.pth"), torch::kCPU);
   using torch::indexing::Slice;
-  const auto image0 = sfvo::unimatch::read_rgb_image(sfvo::test::unimatch_fixture("flow", "image0.png")).index({Slice(0, 57), Slice(0, 90)}).contiguous();
-  const auto image1 = sfvo::unimatch::read_rgb_image(sfvo::test::unimatch_fixture("flow", "image1.png")).index({Slice(0, 57), Slice(0, 90)}).contiguous();
+  const auto image0 = sfvo::unimatch::read_rgb_image(unimatch_fixture("flow", "image0.png")).index({Slice(0, 57), Slice(0, 90)}).contiguous();
+  const auto image1 = sfvo::unimatch::read_rgb_image(unimatch_fixture("flow", "image1.png")).index({Slice(0, 57), Slice(0, 90)}).contiguous();
   const auto result = matcher.match(image0, image1, false, true);
   CHECK(result.outputs[0].sizes() == torch::IntArrayRef({2, 57, 90}));
   CHECK(result.pad_left == 3);  // 90 -> 96: 3 left, 3 right
@@ -54,13 +56,13 @@ TEST_CASE("inputs of a size that is not a multiple of 16 are padded and cropped 
 }
 
 TEST_CASE("the matcher rejects images of different sizes with both sizes in the message", "[model][matcher]") {
-  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kFlow, sfvo::test::unimatch_fixture("flow", "checkpoint.pth"), torch::kCPU);
+  sfvo::unimatch::Matcher matcher(sfvo::unimatch::Task::kFlow, unimatch_fixture("flow", "checkpoint.pth"), torch::kCPU);
   const auto a = torch::zeros({64, 96, 3}, torch::kUInt8), b = torch::zeros({64, 80, 3}, torch::kUInt8);
   CHECK_THROWS_WITH(matcher.match(a, b, false, true), Catch::Contains("96x64") && Catch::Contains("80x64"));
 }
 
 TEST_CASE("a checkpoint recorded for the other task is refused", "[model][matcher]") {
-  auto state = sfvo::checkpoint::load_state_dict(sfvo::test::unimatch_fixture("flow", "checkpoint.pth"));
+  auto state = sfvo::checkpoint::load_state_dict(unimatch_fixture("flow", "checkpoint.pth"));
   state.metadata["task"] = "flow";
   const auto path = sfvo::test::make_temp_dir("sfvo_matcher") + "/flow_model.pt";
   sfvo::checkpoint::save_state_dict(path, state);
@@ -70,7 +72,7 @@ TEST_CASE("a checkpoint recorded for the other task is refused", "[model][matche
 }
 
 TEST_CASE("a checkpoint of another architecture is refused with the offending keys", "[model][matcher]") {
-  auto state = sfvo::checkpoint::load_state_dict(sfvo::test::unimatch_fixture("flow", "checkpoint.pth"));
+  auto state = sfvo::checkpoint::load_state_dict(unimatch_fixture("flow", "checkpoint.pth"));
   state.entries.emplace_back("backbone.trident_conv.weight", torch::zeros({128, 128, 3, 3}));  // scale-2 model
   for (auto& entry : state.entries)
     if (entry.first == "upsampler.2.weight") entry.second = torch::zeros({144, 256, 1, 1});  // upsample_factor 4
