@@ -1,12 +1,14 @@
 // The CUDA paths (fused attention on LibTorch >= 2.0, autocast) against the official outputs and the
 // CPU reference. Inputs are the fixture's real images: on random noise the correlation softmax is
 // nearly flat, and operation order alone moves its expectation by more than any stated tolerance.
+#include <ATen/Context.h>
 #include <catch2/catch.hpp>
 
 #include "sfvo/checkpoint/load_into.h"
 #include "sfvo/checkpoint/state_dict.h"
 #include "sfvo/core/npy.h"
 #include "sfvo/core/torch_compat.h"
+#include "sfvo/model/unimatch/attention.h"
 #include "sfvo/model/unimatch/unimatch.h"
 #include "tests/support.h"
 
@@ -108,4 +110,75 @@ TEST_CASE("the CUDA model matches the CPU model at a larger size, and bf16 stays
     CHECK(low.propagated.scalar_type() == torch::kFloat32);  // coordinates stay float32
     WARN("bf16 autocast: max |1/8 output - fp32| = " << sfvo::test::max_abs_diff(low.propagated, ref.propagated));
   }
+}
+
+TEST_CASE("with TF32 allowed, float32 attention on CUDA runs in float16, within TF32's error", "[model][attention][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(3);
+  const auto options = torch::TensorOptions().device(torch::kCUDA, 0);
+  // Two windows of 600 tokens of width 32, unit-scale as after a layer norm and a projection.
+  const auto q = torch::randn({4, 600, 32}, options), k = torch::randn({4, 600, 32}, options),
+             v = torch::randn({4, 600, 32}, options);
+  const auto mask = torch::where(torch::rand({2, 600, 600}, options) < 0.5, torch::zeros({}, options),
+                                 torch::full({}, -100.0, options));
+  for (const bool masked : {false, true}) {
+    CAPTURE(masked);
+    const auto m = masked ? mask : torch::Tensor();
+    const auto f64 = [](const torch::Tensor& t) { return t.defined() ? t.to(torch::kFloat64) : t; };
+    const auto expected = sfvo::unimatch::blockwise_attention(f64(q), f64(k), f64(v), f64(m), int64_t{1} << 40);
+    at::globalContext().setAllowTF32CuBLAS(false);
+    CHECK_FALSE(sfvo::unimatch::attention_in_half_under_tf32(q, k, v));
+    const auto strict = sfvo::unimatch::single_head_attention(q, k, v, m);
+    at::globalContext().setAllowTF32CuBLAS(true);
+    REQUIRE(sfvo::unimatch::attention_in_half_under_tf32(q, k, v));
+    const auto tf32 = sfvo::unimatch::single_head_attention(q, k, v, m);
+    const auto half = sfvo::unimatch::single_head_attention(q.to(torch::kHalf), k.to(torch::kHalf), v.to(torch::kHalf), m);
+    at::globalContext().setAllowTF32CuBLAS(false);
+    const double strict_error = sfvo::test::max_abs_diff(strict, expected);
+    const double tf32_error = sfvo::test::max_abs_diff(tf32, expected);
+    INFO("max |error| against float64: strict " << strict_error << ", TF32 " << tf32_error);
+    CHECK(tf32.scalar_type() == torch::kFloat32);
+    CHECK(torch::equal(tf32, half.to(torch::kFloat32)));  // the float16 kernels did the work
+    CHECK(strict_error < 1e-5);
+    // Float16 inputs round by 2^-11 relative; TF32 products' error on these shapes is about 2e-4.
+    CHECK(tf32_error < 2e-3);
+  }
+}
+
+TEST_CASE("attention keeps float32 where a gradient is needed, even with TF32 allowed", "[model][attention][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  const auto options = torch::TensorOptions().device(torch::kCUDA, 0);
+  const auto q = torch::randn({2, 64, 32}, options).requires_grad_(), k = torch::randn({2, 64, 32}, options),
+             v = torch::randn({2, 64, 32}, options);
+  at::globalContext().setAllowTF32CuBLAS(true);
+  CHECK_FALSE(sfvo::unimatch::attention_in_half_under_tf32(q, k, v));
+  {
+    torch::NoGradGuard no_grad;
+    CHECK(sfvo::unimatch::attention_in_half_under_tf32(q, k, v));
+  }
+  at::globalContext().setAllowTF32CuBLAS(false);
+}
+
+TEST_CASE("with TF32 on (how sfvo_infer runs on CUDA) the model stays near the official outputs", "[model][unimatch][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  at::globalContext().setAllowTF32CuDNN(true);
+  at::globalContext().setAllowTF32CuBLAS(true);
+  torch::NoGradGuard no_grad;
+  const torch::Device cuda(torch::kCUDA, 0);
+  for (const auto task : {sfvo::unimatch::Task::kFlow, sfvo::unimatch::Task::kStereo}) {
+    const auto name = sfvo::unimatch::to_string(task);
+    CAPTURE(name);
+    auto model = fixture_model(task, cuda);
+    const auto a = sfvo::read_npy(unimatch_fixture(name, "model_input0.npy")).to(torch::kFloat32);
+    const auto b = sfvo::read_npy(unimatch_fixture(name, "model_input1.npy")).to(torch::kFloat32);
+    const auto out = model->forward(a.to(cuda), b.to(cuda), request_for(task));
+    const double propagated =
+        sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture(name, "propagated_1_8.npy")));
+    WARN("TF32 (products, convolutions, float16 attention): max |1/8 output - official| = " << propagated);
+    // 0.03 px at 1/8 is 0.24 px at full resolution; a wrong layer moves whole pixels.
+    CHECK(propagated < 3e-2);
+  }
+  at::globalContext().setAllowTF32CuDNN(false);
+  at::globalContext().setAllowTF32CuBLAS(false);
 }

@@ -6,10 +6,12 @@
 //           both images), plain and with the shifted layers' mask;
 // and the ways:
 //   sdpa    our single_head_attention as the networks call it (fused kernels on CUDA), at the
-//           inputs' dtype: fp32, bf16, fp16;
+//           inputs' dtype: fp32 (strict), tf32 (float32 inputs with TF32 allowed: float16
+//           kernels), bf16, fp16;
 //   matrix  scores by bmm, softmax, bmm (TF32 products on CUDA with --tf32): the unfused reference.
 // Each row: median ms, TFLOP/s of the two products, peak memory and the largest difference from
 // the float64 reference of the same inputs.
+#include <ATen/Context.h>
 #include <cxxopts.hpp>
 
 #include <cstdio>
@@ -86,12 +88,22 @@ int run_attention(int argc, char** argv) {
                   way.c_str(), dtype_name.c_str(), t, flops / (t * 1e-3) / 1e12, peak_memory_mib(device), error);
       std::fflush(stdout);
     };
+    const bool tf32 = args.count("tf32") > 0;
     for (const auto& [name, dtype] : dtypes) {
       const auto qd = q.to(dtype), kd = k.to(dtype), vd = v.to(dtype);
+      // Float32 inputs twice on CUDA: strict, and with TF32 allowed (float16 kernels, see
+      // attention_in_half_under_tf32).
+      if (dtype == torch::kFloat32) at::globalContext().setAllowTF32CuBLAS(false);
       time_way("sdpa", name, [&] { return unimatch::single_head_attention(qd, kd, vd, mask); });
+      if (dtype == torch::kFloat32 && device.is_cuda()) {
+        at::globalContext().setAllowTF32CuBLAS(true);
+        time_way("sdpa", "tf32", [&] { return unimatch::single_head_attention(qd, kd, vd, mask); });
+      }
+      at::globalContext().setAllowTF32CuBLAS(tf32);
     }
     // What a bmm-softmax-bmm costs without blocking.
-    time_way("matrix", "fp32", [&] { return unimatch::blockwise_attention(q, k, v, mask, kWholeMatrix); });
+    time_way("matrix", tf32 && device.is_cuda() ? "tf32" : "fp32",
+             [&] { return unimatch::blockwise_attention(q, k, v, mask, kWholeMatrix); });
   }
   return 0;
 }

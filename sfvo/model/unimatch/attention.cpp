@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <ATen/Context.h>
 #include <torch/csrc/jit/frontend/tracer.h>
 
 #include "sfvo/core/torch_compat.h"
@@ -25,6 +26,22 @@ torch::Tensor whole_matrix_attention(const torch::Tensor& q, const torch::Tensor
 bool needs_gradient(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v) {
   return torch::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
 }
+
+#if SFVO_TORCH_AT_LEAST(2, 0)
+// The fused kernels, for [N, Lq, C] tokens and an optional [G, Lq, Lk] mask.
+torch::Tensor fused_single_head_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
+                                          const torch::Tensor& mask) {
+  const int64_t n = q.size(0), lq = q.size(1);
+  // The fused kernels take [N, heads, L, E] only (3-D input falls back to the unfused math).
+  if (!mask.defined()) return at::scaled_dot_product_attention(q.unsqueeze(1), k.unsqueeze(1), v.unsqueeze(1)).squeeze(1);
+  // Windows as heads: [N/G, G, L, C] with the [1, G, Lq, Lk] mask broadcast over the batch,
+  // instead of materialising an [N, Lq, Lk] copy of the mask.
+  const int64_t g = mask.size(0);
+  auto heads = [&](const torch::Tensor& x) { return x.reshape({n / g, g, x.size(1), x.size(2)}); };
+  return at::scaled_dot_product_attention(heads(q), heads(k), heads(v), mask.to(q.scalar_type()).unsqueeze(0))
+      .reshape({n, lq, v.size(2)});  // the fused kernels may return a transposed layout
+}
+#endif
 
 }  // namespace
 
@@ -68,14 +85,11 @@ torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor&
   // The fused kernel on the GPU; the CPU keeps the reference arithmetic of the official code so
   // that CPU results do not depend on the LibTorch version.
   if (q.is_cuda()) {
-    // The fused kernels take [N, heads, L, E] only (3-D input falls back to the unfused math).
-    if (!mask.defined()) return at::scaled_dot_product_attention(q.unsqueeze(1), k.unsqueeze(1), v.unsqueeze(1)).squeeze(1);
-    // Windows as heads: [N/G, G, L, C] with the [1, G, Lq, Lk] mask broadcast over the batch,
-    // instead of materialising an [N, Lq, Lk] copy of the mask.
-    const int64_t g = mask.size(0);
-    auto heads = [&](const torch::Tensor& x) { return x.reshape({n / g, g, x.size(1), x.size(2)}); };
-    return at::scaled_dot_product_attention(heads(q), heads(k), heads(v), mask.to(q.scalar_type()).unsqueeze(0))
-        .reshape({n, lq, v.size(2)});  // the fused kernels may return a transposed layout
+    if (attention_in_half_under_tf32(q, k, v)) {
+      return fused_single_head_attention(q.to(torch::kHalf), k.to(torch::kHalf), v.to(torch::kHalf), mask)
+          .to(torch::kFloat32);
+    }
+    return fused_single_head_attention(q, k, v, mask);
   }
 #endif
   // Inference on the CPU: the confidence head's global attention at 480x640 would hold 368 MB of
@@ -85,6 +99,17 @@ torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor&
     return blockwise_attention(q, k, v, mask, inference_score_block_bytes());
   }
   return whole_matrix_attention(q, k, v, mask);
+}
+
+bool attention_in_half_under_tf32(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v) {
+  // TF32 products round their inputs to 10 mantissa bits, float16's, and accumulate in float32, as
+  // the float16 fused kernels do; but the float32 fused kernels have no tensor-core path and took
+  // 6.5 times as long (H100, sfvo_bench attention: 0.81 against 0.12 ms for the head's attention,
+  // max |error| 5e-7 and 1.6e-4, the unfused TF32 products' 2.1e-4). Float16's range, 65504, is far
+  // above the layer-normed, projected tokens these attentions see. Training keeps float32: its
+  // gradients are not checked against float16's range.
+  return q.is_cuda() && q.scalar_type() == torch::kFloat32 && k.scalar_type() == torch::kFloat32 &&
+         v.scalar_type() == torch::kFloat32 && at::globalContext().allowTF32CuBLAS() && !needs_gradient(q, k, v);
 }
 
 bool fused_attention_available(const torch::Tensor& x) { return compat::kHasScaledDotProductAttention && x.is_cuda(); }

@@ -5,11 +5,17 @@
 namespace sfvo::unimatch {
 
 /// Single-head scaled dot-product attention softmax(q k^T / sqrt(C)) v, with an optional additive
-/// mask broadcast over the leading batch dimension.
+/// mask broadcast over the leading batch dimension. On CUDA by the fused kernels, in float16 for
+/// float32 inputs where attention_in_half_under_tf32 says so.
 /// Shapes: q [N, Lq, C], k, v [N, Lk, C]; mask [G, Lq, Lk] with N % G == 0 (window n uses mask n % G)
 /// or undefined; returns [N, Lq, C].
 torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                            const torch::Tensor& mask = {});
+
+/// True where single_head_attention computes float32 CUDA inputs in float16 by the fused kernels
+/// (and returns float32): TF32 is allowed for matrix products (configure_cuda_math) and no
+/// gradient is needed. The result is as close to the float32 one as TF32 products would be.
+bool attention_in_half_under_tf32(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
 
 /// Bytes of attention scores the CPU holds at once in inference (no gradient, not tracing).
 int64_t inference_score_block_bytes();
