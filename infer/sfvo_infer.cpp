@@ -14,6 +14,7 @@
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/pipeline/classic_correspondences.h"
+#include "sfvo/pipeline/cuda_graph_network.h"
 #include "sfvo/pipeline/ground_truth_correspondences.h"
 #include "sfvo/pipeline/model_file.h"
 #include "sfvo/pipeline/network_correspondences.h"
@@ -39,7 +40,9 @@ std::unique_ptr<sfvo::pipeline::CorrespondenceSource> make_source(const std::str
     options.size_divisor = static_cast<int>(model->size_divisor);
     options.min_disparity = model->min_disparity;
     options.device = torch::Device(args["device"].as<std::string>());
-    return std::make_unique<sfvo::pipeline::NetworkCorrespondences>(sfvo::pipeline::torchscript_network(*model), options);
+    auto network = sfvo::pipeline::torchscript_network(*model);
+    if (args.count("cuda-graph")) network = sfvo::pipeline::cuda_graph_network(network);
+    return std::make_unique<sfvo::pipeline::NetworkCorrespondences>(network, options);
   }
   const auto max_points = args["max-points"].as<int64_t>();
   if (kind == "classic") {
@@ -69,6 +72,7 @@ int main(int argc, char** argv) {
       ("format", "trajectory format: kitti or tum", cxxopts::value<std::string>()->default_value("kitti"))
       ("device", "cpu or cuda (the model's device)", cxxopts::value<std::string>()->default_value("cpu"))
       ("no-tf32", "cuda: strict float32 matrix products and convolutions (TensorFloat-32 is the default there)")
+      ("cuda-graph", "cuda: replay the model's per-frame work from CUDA graphs (fixed input size)")
       ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
       ("solver", "decoupled (paper Alg. 1) or coupled (Gauss-Newton)", cxxopts::value<std::string>()->default_value("decoupled"))
       ("iterations", "solver iterations per frame (warm-started)", cxxopts::value<int>()->default_value("10"))
@@ -98,6 +102,10 @@ int main(int argc, char** argv) {
       throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
     }
     if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"));
+    if (args.count("cuda-graph") && (device != "cuda" || mode != "model")) {
+      throw sfvo::InputError("--cuda-graph: expected --device cuda and --correspondence model, got --device " + device +
+                             " and --correspondence " + mode);
+    }
     std::optional<sfvo::pipeline::SfvoModelFile> model;
     if (mode == "model") {
       model = sfvo::pipeline::load_sfvo_model(required(args, "model"), torch::Device(device));

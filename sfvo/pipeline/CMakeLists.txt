@@ -1,6 +1,7 @@
 sfvo_add_library(sfvo_pipeline
   SOURCES
     correspondence_source.cpp
+    cuda_graph_network.cpp
     cv_tensor.cpp
     ground_truth_correspondences.cpp
     classic_correspondences.cpp

@@ -4,4 +4,5 @@ sfvo_add_test(test_core
     test_atomic_file.cpp
     test_heap_reuse.cpp
     test_exported_names.cpp
+    test_cuda_graph.cpp
   DEPS sfvo::core)

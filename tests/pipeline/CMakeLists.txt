@@ -1,6 +1,7 @@
 sfvo_add_test(test_pipeline
   SOURCES
     sequence_fixture.cpp
+    test_cuda_graph_network.cpp
     test_odometry.cpp
     test_sfvo_infer_binary.cpp
   DEPS sfvo::pipeline)

@@ -167,6 +167,9 @@ TEST_CASE("sfvo_infer usage errors exit with code 2", "[pipeline][infer]") {
   CHECK_THAT(bad_mode.output, Catch::Contains("magic"));
   const auto bad_format = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --format euroc --out /tmp/u.txt");
   CHECK(bad_format.exit_code == 2);
+  const auto graph_on_cpu = run_infer("--correspondence gt --cuda-graph --root " + data.root + " --sequence 00 --out /tmp/u.txt");
+  CHECK(graph_on_cpu.exit_code == 2);
+  CHECK_THAT(graph_on_cpu.output, Catch::Contains("--cuda-graph") && Catch::Contains("--device cuda"));
   if (!torch::cuda::is_available()) {
     const auto cuda = run_infer("--correspondence gt --device cuda --root " + data.root + " --sequence 00 --out /tmp/u.txt");
     CHECK(cuda.exit_code == 2);

@@ -10,7 +10,7 @@ if(NOT SFVO_WITHOUT_OPENCV)
   target_compile_definitions(sfvo_bench PRIVATE SFVO_FULL_BUILD=1)
 endif()
 if(SFVO_TORCH_HAS_CUDA)
-  target_compile_definitions(sfvo_bench PRIVATE SFVO_BENCH_CUDA_STATS SFVO_BENCH_CUDA_GRAPH)
+  target_compile_definitions(sfvo_bench PRIVATE SFVO_BENCH_CUDA_STATS)
 endif()
 # The Kineto profiler's C++ API (--profile) changes between LibTorch releases; OFF builds without it.
 option(SFVO_BENCH_PROFILER "sfvo_bench e2e --profile (LibTorch 2.x)" ON)

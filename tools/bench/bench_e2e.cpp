@@ -30,6 +30,7 @@
 #include <stdexcept>
 
 #include "sfvo/deploy/export.h"
+#include "sfvo/pipeline/cuda_graph_network.h"
 #include "sfvo/pipeline/model_file.h"
 #endif
 
@@ -233,17 +234,32 @@ int run_e2e(int argc, char** argv) {
         in.baseline_m = frames.baseline;
         in.R_init = torch::eye(3, frames.l(0).options()).unsqueeze(0);
         in.t_init = torch::zeros({1, 3}, frames.l(0).options());
-        auto kept = runtime->stereo(frames.l(0), frames.r(0));
-        print_row("exported", size, precision, time_frames(device, warmup, iters, [&](int64_t k) {
-                    const auto next = runtime->stereo(frames.l(k), frames.r(k));
-                    in.left_t = frames.l(k - 1);
-                    in.left_t1 = frames.l(k);
-                    const auto fields = runtime->pair(in, kept, next);
-                    in.R_init = fields.R_next_cur;
-                    in.t_init = fields.t_next_cur;
-                    kept = next;
-                  }),
-                  device);
+        const auto time_runtime = [&](pipeline::CorrespondenceNetwork& net) {
+          in.R_init = torch::eye(3, frames.l(0).options()).unsqueeze(0);
+          in.t_init = torch::zeros({1, 3}, frames.l(0).options());
+          auto kept = net.stereo(frames.l(0), frames.r(0));
+          return time_frames(device, warmup, iters, [&](int64_t k) {
+            const auto next = net.stereo(frames.l(k), frames.r(k));
+            in.left_t = frames.l(k - 1);
+            in.left_t1 = frames.l(k);
+            const auto fields = net.pair(in, kept, next);
+            in.R_init = fields.R_next_cur;
+            in.t_init = fields.t_next_cur;
+            kept = next;
+          });
+        };
+        print_row("exported", size, precision, time_runtime(*runtime), device);
+        if (args.count("cuda-graph") && device.is_cuda()) {
+          // As sfvo_infer --cuda-graph runs it: both methods replayed from graphs, inputs copied in
+          // and outputs cloned out each frame.
+          try {
+            auto graphed = pipeline::cuda_graph_network(runtime);
+            print_row("exp+graph", size, precision, time_runtime(*graphed), device);
+          } catch (const std::runtime_error& e) {
+            std::printf("e2e exp+graph %4ldx%-5ld %-4s capture failed: %s\n", static_cast<long>(size.height),
+                        static_cast<long>(size.width), precision.c_str(), e.what());
+          }
+        }
       }
 #endif
     }

@@ -1,12 +1,6 @@
 #include "tools/bench/cuda_graph_step.h"
 
-#ifdef SFVO_BENCH_CUDA_GRAPH
-#include <ATen/cuda/CUDAGraph.h>
-#include <c10/cuda/CUDAGuard.h>
-#include <c10/cuda/CUDAStream.h>
-#include <cuda_runtime_api.h>
-#endif
-
+#include "sfvo/core/cuda_graph.h"
 #include "sfvo/core/timer.h"
 #include "tools/bench/network_bench_support.h"
 
@@ -15,31 +9,21 @@ namespace sfvo::bench {
 GraphTiming time_cuda_graph(const std::function<void()>& step, const std::function<void(int)>& before_replay,
                             const torch::Device& device, int warmup, int iters) {
   GraphTiming result;
-#ifndef SFVO_BENCH_CUDA_GRAPH
-  (void)step, (void)before_replay, (void)device, (void)warmup, (void)iters;
-  result.error = "this build's LibTorch has no CUDA";
-#else
-  auto side = c10::cuda::getStreamFromPool(/*isHighPriority=*/false, device.index());
-  c10::cuda::getCurrentCUDAStream(device.index()).synchronize();
-  {
-    c10::cuda::CUDAStreamGuard guard(side);
-    for (int i = 0; i < 3; ++i) step();
+  if (!cuda_graphs_available()) {
+    result.error = "this build's LibTorch has no CUDA";
+    return result;
   }
-  side.synchronize();
-  at::cuda::CUDAGraph graph;
+  // The step reads and writes buffers of its own, so the graph has no inputs or outputs to copy.
+  GraphedFunction graph(
+      [&](const std::vector<torch::Tensor>&) {
+        step();
+        return std::vector<torch::Tensor>{};
+      },
+      device);
   try {
-    c10::cuda::CUDAStreamGuard guard(side);
-    graph.capture_begin();
-    step();
-    graph.capture_end();
-  } catch (const std::exception& e) {
-    // Leave the stream's capture mode and clear CUDA's error so that the caller can go on.
-    cudaGraph_t abandoned = nullptr;
-    cudaStreamEndCapture(side.stream(), &abandoned);
-    if (abandoned != nullptr) cudaGraphDestroy(abandoned);
-    cudaGetLastError();
-    const std::string what = e.what();
-    result.error = what.substr(0, what.find('\n'));
+    graph({});
+  } catch (const std::runtime_error& e) {
+    result.error = e.what();
     return result;
   }
   std::vector<double> times;
@@ -47,12 +31,11 @@ GraphTiming time_cuda_graph(const std::function<void()>& step, const std::functi
   for (int k = 1; k <= warmup + iters; ++k) {
     Stopwatch watch(device);
     before_replay(k);
-    graph.replay();
+    graph({});
     if (k > warmup) times.push_back(watch.elapsed_s() * 1e3);
   }
   result.ms_per_frame = median(times);
   result.peak_mib = peak_memory_mib(device);
-#endif
   return result;
 }
 

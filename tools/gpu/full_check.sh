@@ -51,7 +51,7 @@ if [ "$tests" = 1 ]; then
 fi
 if [ "$tests" != 0 ]; then
   # A failing [cuda] case must not end the script before the benchmarks (set -e, pipefail).
-  for t in solver model deploy training; do
+  for t in core solver model pipeline deploy training; do
     if [ -x "$build/tests/$t/test_$t" ]; then
       echo "== test_$t [cuda]" | tee -a "$out/cuda_tests.log"
       "$build/tests/$t/test_$t" "[cuda]" >"$out/cuda_$t.tmp" 2>&1 || true
@@ -91,6 +91,12 @@ stage bench_train ${SFVO_TRAIN_LIMIT:-150} "$bench" train --tf32 --sizes 320x640
 stage bench_match_tf32 60 "$bench" match --devices cuda --tf32
 if [ -n "${UNIMATCH_SRC:-}" ]; then
   stage bench_official_tf32 60 python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --tf32
+fi
+# sfvo_infer on CUDA, plainly and with --cuda-graph (the same carried checkpoint as below).
+if [[ "$stages" == all || ",$stages," == *",infer,"* ]] && [ -f "${SFVO_PRECISION_CHECKPOINT:-runs/gpu_synthetic_small/checkpoint.pt}" ]; then
+  echo "== infer"
+  timeout 150 bash tools/gpu/infer_check.sh "$build" "${SFVO_PRECISION_CHECKPOINT:-runs/gpu_synthetic_small/checkpoint.pt}" 2>&1 |
+    tee "$out/infer.txt" || echo "infer: exit $?"
 fi
 # The accuracy cost of mixed precision: a trained checkpoint (carried) on a held-out sfvo_synth
 # sequence rendered here (evaluate.sh's static one: seed 9001, 640x192, 60 frames).

@@ -16,9 +16,9 @@ cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release -DSFVO_WITHOUT_OPENC
   -DCMAKE_CUDA_ARCHITECTURES=90 >"$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
 # SFVO_GPU_LEAN=1 builds only what the [cuda] tests and the benchmarks need (a short device lease).
 targets=()
-[ -n "${SFVO_GPU_LEAN:-}" ] && targets=(--target sfvo_bench test_solver test_model test_loss)
+[ -n "${SFVO_GPU_LEAN:-}" ] && targets=(--target sfvo_bench test_solver test_model test_loss test_core)
 # SFVO_GPU_LEAN=2: the benchmark, the solver and model tests only, the headline figures only.
-[ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver test_model)
+[ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver test_model test_core)
 # SFVO_GPU_LEAN=3 (a lease of about 5 minutes): the benchmark alone; attention and the e2e profile.
 [ "${SFVO_GPU_LEAN:-}" = 3 ] && targets=(--target sfvo_bench)
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
@@ -57,7 +57,7 @@ else
   ./build-gpu/tests/model/test_model "[sfvo],[objective],[parity]" 2>&1 | tail -2
   ./build-gpu/tests/loss/test_loss 2>&1 | tail -2
 fi
-for t in solver model; do
+for t in core solver model; do
   if [ -x ./build-gpu/tests/$t/test_$t ]; then ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -4 || true; fi
 done
 # Each stage bounded, so one slow stage cannot cost the others' results.

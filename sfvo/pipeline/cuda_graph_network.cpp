@@ -1,0 +1,93 @@
+#include "sfvo/pipeline/cuda_graph_network.h"
+
+#include <optional>
+#include <stdexcept>
+#include <vector>
+
+#include "sfvo/core/cuda_graph.h"
+
+namespace sfvo::pipeline {
+
+namespace {
+
+// The order of NetworkFields' tensors through a graph.
+std::vector<torch::Tensor> flatten(const NetworkFields& f) {
+  return {f.disparity_t,       f.disparity_t1,        f.flow_forward,      f.flow_backward,
+          f.intrinsics,        f.rotation_forward,    f.translation_forward, f.rotation_backward,
+          f.translation_backward, f.R_next_cur,       f.t_next_cur,        f.pose_valid};
+}
+
+NetworkFields unflatten(const std::vector<torch::Tensor>& v) {
+  TORCH_CHECK(v.size() == 12, "cuda_graph_network: expected 12 fields from the pair graph, got ", v.size());
+  NetworkFields f;
+  f.disparity_t = v[0];
+  f.disparity_t1 = v[1];
+  f.flow_forward = v[2];
+  f.flow_backward = v[3];
+  f.intrinsics = v[4];
+  f.rotation_forward = v[5];
+  f.translation_forward = v[6];
+  f.rotation_backward = v[7];
+  f.translation_backward = v[8];
+  f.R_next_cur = v[9];
+  f.t_next_cur = v[10];
+  f.pose_valid = v[11];
+  return f;
+}
+
+class CudaGraphNetwork final : public CorrespondenceNetwork {
+ public:
+  explicit CudaGraphNetwork(std::shared_ptr<CorrespondenceNetwork> network) : network_(std::move(network)) {
+    if (!network_) throw std::invalid_argument("cuda_graph_network: expected a network, got none");
+  }
+
+  StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) override {
+    if (!stereo_) {
+      stereo_.emplace(
+          [this](const std::vector<torch::Tensor>& in) {
+            const auto s = network_->stereo(in[0], in[1]);
+            return std::vector<torch::Tensor>{s.disparity, s.features};
+          },
+          left.device());
+    }
+    const auto out = (*stereo_)({left, right});
+    return {out.at(0), out.at(1)};
+  }
+
+  NetworkFields pair(const NetworkInputs& in, const StereoState& t, const StereoState& t1) override {
+    const auto options = in.left_t.options();
+    if (!pair_) {
+      pair_.emplace(
+          [this](const std::vector<torch::Tensor>& v) {
+            NetworkInputs inputs;
+            inputs.left_t = v[0];
+            inputs.left_t1 = v[1];
+            inputs.intrinsics = v[2];
+            inputs.baseline_m = v[3];
+            inputs.R_init = v[4];
+            inputs.t_init = v[5];
+            return flatten(network_->pair(inputs, {v[6], v[7]}, {v[8], v[9]}));
+          },
+          in.left_t.device());
+    }
+    // A defined warm start every frame, so that the first frame's identity and the later ones'
+    // previous motions share one graph.
+    const auto R_init = in.R_init.defined() ? in.R_init.to(options) : torch::eye(3, options).unsqueeze(0);
+    const auto t_init = in.t_init.defined() ? in.t_init.to(options) : torch::zeros({1, 3}, options);
+    return unflatten((*pair_)({in.left_t, in.left_t1, in.intrinsics.to(options), in.baseline_m.to(options), R_init,
+                               t_init, t.disparity, t.features, t1.disparity, t1.features}));
+  }
+
+ private:
+  std::shared_ptr<CorrespondenceNetwork> network_;
+  // Made on the first call, on the device of its inputs.
+  std::optional<GraphedFunction> stereo_, pair_;
+};
+
+}  // namespace
+
+std::shared_ptr<CorrespondenceNetwork> cuda_graph_network(std::shared_ptr<CorrespondenceNetwork> network) {
+  return std::make_shared<CudaGraphNetwork>(std::move(network));
+}
+
+}  // namespace sfvo::pipeline

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# On the GPU machine, after tools/gpu/full_check.sh's build: sfvo_infer on CUDA as a user runs it,
+# over a sfvo_synth sequence rendered there at 480x640 (seed 9001, 40 frames), with a carried
+# training checkpoint exported there for CUDA at that size; once plainly and once with
+# --cuda-graph. Prints both run summaries (frames/s, mean stage times), the median frame time
+# after the first three frames, and how far apart the two trajectories are.
+# Usage: infer_check.sh BUILD_DIR CHECKPOINT
+set -euo pipefail
+build=$1 checkpoint=$2
+data=.device-data/kitti_480
+if [ ! -d "$data" ]; then
+  "$build/tools/sfvo_synth" --out "$data" --frames 40 --seed 9001 --width 640 --height 480 --no-gray \
+    --textures .device/shared/textures >/dev/null
+fi
+model=.device-data/model_480x640_cuda.pt
+"$build/tools/sfvo_export" --checkpoint "$checkpoint" --out "$model" --height 480 --width 640 --device cuda
+for mode in plain graph; do
+  flags=()
+  [ "$mode" = graph ] && flags=(--cuda-graph)
+  "$build/infer/sfvo_infer" --model "$model" --device cuda --root "$data" --sequence 00 --no-progress \
+    --out ".device-data/trajectory_$mode.txt" --timing ".device-data/timing_$mode.csv" "${flags[@]}"
+done
+python3 - <<'PY'
+import csv, statistics
+def rows(path):
+    return [[float(x) for x in line.split()] for line in open(path) if line.strip()]
+a, b = rows(".device-data/trajectory_plain.txt"), rows(".device-data/trajectory_graph.txt")
+diff = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
+print(f"trajectories: {len(a)} and {len(b)} poses, max |plain - graph| over all entries {diff:.3e} m")
+for mode in ("plain", "graph"):
+    with open(f".device-data/timing_{mode}.csv") as f:
+        records = list(csv.DictReader(f))[3:]
+    stages = [k for k in records[0] if k not in ("frame", "total_s")]
+    medians = {k: statistics.median(float(r[k]) for r in records) * 1e3 for k in stages + ["total_s"]}
+    print(f"{mode:5s} median ms per frame after 3: " + "  ".join(f"{k[:-2]} {v:.2f}" for k, v in medians.items()))
+PY
