@@ -1,19 +1,23 @@
 #!/usr/bin/env bash
 # On the GPU machine, after tools/gpu/full_check.sh's build: sfvo_infer on CUDA as a user runs it,
-# over a sfvo_synth sequence rendered there at 480x640 (seed 9001, 40 frames), with a carried
-# training checkpoint exported there for CUDA at that size; once plainly and once with
-# --cuda-graph. Prints both run summaries (frames/s, mean stage times), the median frame time
-# after the first three frames, and how far apart the two trajectories are.
-# Usage: infer_check.sh BUILD_DIR CHECKPOINT
+# over a sfvo_synth sequence rendered there at 480x640 (seed 9001, 40 frames), with a model
+# exported there for CUDA at that size; once plainly and once with --cuda-graph. Prints both run
+# summaries (frames/s, mean stage times), the median stage times per frame after the first three
+# frames, and how far apart the two trajectories are.
+# Usage: infer_check.sh BUILD_DIR SOURCE, SOURCE a training checkpoint (.pt) or an experiment
+# config (.json: its untrained network, when no checkpoint fits beside the other carried files;
+# the timings and the comparison hold, the trajectory itself means nothing).
 set -euo pipefail
-build=$1 checkpoint=$2
+build=$1 source=$2
 data=.device-data/kitti_480
 if [ ! -d "$data" ]; then
   "$build/tools/sfvo_synth" --out "$data" --frames 40 --seed 9001 --width 640 --height 480 --no-gray \
     --textures .device/shared/textures >/dev/null
 fi
 model=.device-data/model_480x640_cuda.pt
-"$build/tools/sfvo_export" --checkpoint "$checkpoint" --out "$model" --height 480 --width 640 --device cuda
+weights=(--checkpoint "$source")
+[[ "$source" == *.json ]] && weights=(--untrained "$source")
+"$build/tools/sfvo_export" "${weights[@]}" --out "$model" --height 480 --width 640 --device cuda
 for mode in plain graph; do
   flags=()
   [ "$mode" = graph ] && flags=(--cuda-graph)
