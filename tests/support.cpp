@@ -3,8 +3,13 @@
 #include <catch2/catch.hpp>
 
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace sfvo::test {
@@ -13,6 +18,31 @@ std::string shared_path(const std::string& relative) { return std::string(SFVO_S
 
 std::string unimatch_fixture(const std::string& task, const std::string& file) {
   return shared_path("fixtures/unimatch/" + task + "/" + file);
+}
+
+StderrCapture::StderrCapture(const std::string& path) : path_(path) {
+  std::fflush(stderr);
+  const int file = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (file < 0) throw std::runtime_error("StderrCapture: cannot create " + path);
+  saved_ = ::dup(STDERR_FILENO);
+  if (saved_ < 0 || ::dup2(file, STDERR_FILENO) < 0) {
+    ::close(file);
+    if (saved_ >= 0) ::close(saved_);
+    throw std::runtime_error("StderrCapture: cannot redirect stderr to " + path);
+  }
+  ::close(file);
+}
+
+StderrCapture::~StderrCapture() {
+  std::fflush(stderr);
+  ::dup2(saved_, STDERR_FILENO);
+  ::close(saved_);
+}
+
+std::string StderrCapture::text() const {
+  std::fflush(stderr);
+  std::ifstream in(path_);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
 std::string make_temp_dir(const std::string& prefix) {

@@ -21,6 +21,22 @@ inline const torch::TensorOptions kF64 = torch::TensorOptions().dtype(torch::kFl
 /// Path of a file of the official UniMatch fixtures: fixtures/unimatch/<task>/<file>.
 std::string unimatch_fixture(const std::string& task, const std::string& file);
 
+/// Sends this process's stderr (file descriptor 2) to a file for the object's lifetime, and back
+/// on destruction, also when a test throws. Throws std::runtime_error if the file cannot be made.
+class StderrCapture {
+ public:
+  explicit StderrCapture(const std::string& path);
+  ~StderrCapture();
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+  /// What was written to stderr so far.
+  std::string text() const;
+
+ private:
+  std::string path_;
+  int saved_ = -1;
+};
+
 /// Largest absolute difference between two tensors of the same shape (as double).
 double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b);
 

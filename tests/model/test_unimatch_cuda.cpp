@@ -54,6 +54,23 @@ sfvo::unimatch::MatchRequest request_for(sfvo::unimatch::Task task) {
   return request;
 }
 
+// max |CUDA - official| of the fixture's outputs at 1/8 (matching, propagated) and at full resolution.
+struct OfficialErrors {
+  double matching, propagated, full;
+};
+
+OfficialErrors errors_against_official(sfvo::unimatch::Task task, const torch::Device& cuda) {
+  const auto name = sfvo::unimatch::to_string(task);
+  auto model = fixture_model(task, cuda);
+  const auto a = sfvo::read_npy(unimatch_fixture(name, "model_input0.npy")).to(torch::kFloat32);
+  const auto b = sfvo::read_npy(unimatch_fixture(name, "model_input1.npy")).to(torch::kFloat32);
+  const auto out = model->forward(a.to(cuda), b.to(cuda), request_for(task));
+  const auto full_res = task == sfvo::unimatch::Task::kStereo ? out.full_res.squeeze(1) : out.full_res;
+  return {sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(unimatch_fixture(name, "matching_1_8.npy"))),
+          sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture(name, "propagated_1_8.npy"))),
+          sfvo::test::max_abs_diff(full_res, sfvo::read_npy(unimatch_fixture(name, "final_full_res.npy")))};
+}
+
 }  // namespace
 
 TEST_CASE("on CUDA the model reproduces the official outputs of both tasks", "[model][unimatch][cuda]") {
@@ -63,17 +80,8 @@ TEST_CASE("on CUDA the model reproduces the official outputs of both tasks", "[m
   torch::NoGradGuard no_grad;
   const torch::Device cuda(torch::kCUDA, 0);
   for (const auto task : {sfvo::unimatch::Task::kFlow, sfvo::unimatch::Task::kStereo}) {
-    const auto name = sfvo::unimatch::to_string(task);
-    CAPTURE(name);
-    auto model = fixture_model(task, cuda);
-    const auto a = sfvo::read_npy(unimatch_fixture(name, "model_input0.npy")).to(torch::kFloat32);
-    const auto b = sfvo::read_npy(unimatch_fixture(name, "model_input1.npy")).to(torch::kFloat32);
-    const auto out = model->forward(a.to(cuda), b.to(cuda), request_for(task));
-    const double matching = sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(unimatch_fixture(name, "matching_1_8.npy")));
-    const double propagated =
-        sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture(name, "propagated_1_8.npy")));
-    const auto full_res = task == sfvo::unimatch::Task::kStereo ? out.full_res.squeeze(1) : out.full_res;
-    const double full = sfvo::test::max_abs_diff(full_res, sfvo::read_npy(unimatch_fixture(name, "final_full_res.npy")));
+    CAPTURE(sfvo::unimatch::to_string(task));
+    const auto [matching, propagated, full] = errors_against_official(task, cuda);
     INFO("max |CUDA - official|: matching " << matching << ", propagated " << propagated << ", full " << full);
     CHECK(matching < kCudaEighthTolerance);
     CHECK(propagated < kCudaEighthTolerance);
@@ -167,14 +175,8 @@ TEST_CASE("with TF32 on (how sfvo_infer runs on CUDA) the model stays near the o
   torch::NoGradGuard no_grad;
   const torch::Device cuda(torch::kCUDA, 0);
   for (const auto task : {sfvo::unimatch::Task::kFlow, sfvo::unimatch::Task::kStereo}) {
-    const auto name = sfvo::unimatch::to_string(task);
-    CAPTURE(name);
-    auto model = fixture_model(task, cuda);
-    const auto a = sfvo::read_npy(unimatch_fixture(name, "model_input0.npy")).to(torch::kFloat32);
-    const auto b = sfvo::read_npy(unimatch_fixture(name, "model_input1.npy")).to(torch::kFloat32);
-    const auto out = model->forward(a.to(cuda), b.to(cuda), request_for(task));
-    const double propagated =
-        sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture(name, "propagated_1_8.npy")));
+    CAPTURE(sfvo::unimatch::to_string(task));
+    const double propagated = errors_against_official(task, cuda).propagated;
     WARN("TF32 (products, convolutions, float16 attention): max |1/8 output - official| = " << propagated);
     // 0.03 px at 1/8 is 0.24 px at full resolution; a wrong layer moves whole pixels.
     CHECK(propagated < 3e-2);

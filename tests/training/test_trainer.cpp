@@ -1,9 +1,5 @@
 #include <catch2/catch.hpp>
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -181,20 +177,13 @@ TEST_CASE("SIGINT makes the loop save a checkpoint and return cleanly", "[traini
   struct sigaction before {};
   sigaction(SIGINT, nullptr, &before);
   // The handler tells the user, on stderr, that the stop is on its way: capture fd 2 meanwhile.
-  const std::string stderr_path = dir + "/stderr.txt";
-  std::fflush(stderr);
-  const int saved_stderr = ::dup(STDERR_FILENO);
-  const int capture = ::open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  REQUIRE(saved_stderr >= 0);
-  REQUIRE(capture >= 0);
-  ::dup2(capture, STDERR_FILENO);
-  const TrainResult result = Trainer(tiny_options(dir), "{\"x\": 1}").fit(*task);
-  std::fflush(stderr);
-  ::dup2(saved_stderr, STDERR_FILENO);
-  ::close(saved_stderr);
-  ::close(capture);
-  std::ifstream captured(stderr_path);
-  const std::string notice((std::istreambuf_iterator<char>(captured)), std::istreambuf_iterator<char>());
+  std::string notice;
+  TrainResult result;
+  {
+    const sfvo::test::StderrCapture capture(dir + "/stderr.txt");
+    result = Trainer(tiny_options(dir), "{\"x\": 1}").fit(*task);
+    notice = capture.text();
+  }
   CHECK_THAT(notice, Catch::Matchers::Contains("stop requested: the checkpoint is written after this step"));
   CHECK(result.status == TrainStatus::kInterrupted);
   CHECK(result.iterations == 5);  // the step in progress finished
