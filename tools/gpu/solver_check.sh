@@ -21,6 +21,9 @@ targets=()
 [ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver test_model test_core)
 # SFVO_GPU_LEAN=3 (a lease of about 5 minutes): the benchmark alone; attention and the e2e profile.
 [ "${SFVO_GPU_LEAN:-}" = 3 ] && targets=(--target sfvo_bench)
+# SFVO_GPU_LEAN=4 (a lease of about 4 minutes): e2e with CUDA graphs first, attention, then the
+# core and model [cuda] cases; no profile.
+[ "${SFVO_GPU_LEAN:-}" = 4 ] && targets=(--target sfvo_bench test_core test_model)
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   grep -E "error|Error" -A5 "$out/build.log" | head -60
   # The profiler's C++ API is the part most likely to differ in a new LibTorch, and unity batches
@@ -30,6 +33,15 @@ if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
 fi
 echo "build ok"
+if [ "${SFVO_GPU_LEAN:-}" = 4 ]; then
+  stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
+  stage bench_e2e 70 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --warmup 3 --iters 10 --cuda-graph
+  stage bench_attention 20 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
+  stage test_core 30 ./build-gpu/tests/core/test_core "[cuda]"
+  stage test_model 60 ./build-gpu/tests/model/test_model "[cuda]"
+  rm -f "$out/configure.log" "$out/build.log"
+  exit 0
+fi
 if [ "${SFVO_GPU_LEAN:-}" = 3 ]; then
   stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
   stage bench_attention 30 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
