@@ -58,9 +58,11 @@ void GraphedFunction::capture(const std::vector<torch::Tensor>& inputs) {
   for (const auto& x : inputs) graph->inputs.push_back(x.defined() ? x.clone() : x);
   // Capture wants a stream other than the legacy default one, and the warm-up runs there too, so
   // that the allocator's blocks the capture reuses belong to that stream.
+  // Host synchronisations around the capture (once per signature) order it after the clones above
+  // and the caller's work, and the replays after it.
   auto side = c10::cuda::getStreamFromPool(/*isHighPriority=*/false, device.index());
   auto current = c10::cuda::getCurrentCUDAStream(device.index());
-  side.wait(current);  // the clones above
+  current.synchronize();
   {
     c10::cuda::CUDAStreamGuard guard(side);
     for (int i = 0; i < warmup_runs_; ++i) function_(graph->inputs);
@@ -79,7 +81,7 @@ void GraphedFunction::capture(const std::vector<torch::Tensor>& inputs) {
       throw std::runtime_error("GraphedFunction: CUDA graph capture failed: " + what.substr(0, what.find('\n')));
     }
   }
-  current.wait(side);
+  side.synchronize();
   graph_ = std::move(graph);
   ++captures_;
 }
