@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "sfvo/core/cli_main.h"
+#include "sfvo/core/cuda_math.h"
 #include "sfvo/core/error.h"
 #include "sfvo/deploy/export.h"
 
@@ -21,6 +22,8 @@ int main(int argc, char** argv) {
       ("iterations", "solver iterations K of the exported model (0: the training config's)",
        cxxopts::value<int>()->default_value("0"))
       ("device", "cpu or cuda: where the traced model's tensors live", cxxopts::value<std::string>()->default_value("cpu"))
+      ("no-tf32", "cuda: trace with strict float32 (by default TF32 is allowed there, as sfvo_infer runs, "
+                  "and the trace keeps float32 attention in the float16 kernels)")
       ("weights", "fp32 or fp16: how the weights are stored (fp16 halves the file; the model computes in fp32 either way)",
        cxxopts::value<std::string>()->default_value("fp32"))
       ("h,help", "this help");
@@ -46,6 +49,7 @@ int main(int argc, char** argv) {
     const std::string weights = args["weights"].as<std::string>();
     if (weights != "fp32" && weights != "fp16") throw sfvo::InputError("--weights: expected fp32 or fp16, got '" + weights + "'");
     options.half_weights = weights == "fp16";
+    if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"));
     network->to(torch::Device(device));
     auto module = sfvo::deploy::export_network(network, options);
     sfvo::deploy::save_module(module, args["out"].as<std::string>());

@@ -8,6 +8,9 @@ sfvo_add_library(sfvo_core
     npy.cpp
     timer.cpp)
 add_library(sfvo::core ALIAS sfvo_core)
-if(SFVO_TORCH_HAS_CUDA)
+# CUDA graph capture (sfvo/core/cuda_graph.h) where LibTorch has CUDA; OFF builds it as unavailable
+# (the GPU scripts' fallback build, should a new LibTorch change the capture API).
+option(SFVO_ENABLE_CUDA_GRAPHS "Capture CUDA graphs where LibTorch has CUDA" ON)
+if(SFVO_TORCH_HAS_CUDA AND SFVO_ENABLE_CUDA_GRAPHS)
   target_compile_definitions(sfvo_core PRIVATE SFVO_CUDA_GRAPHS)
 endif()

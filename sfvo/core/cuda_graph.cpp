@@ -108,7 +108,8 @@ bool cuda_graphs_available() { return false; }
 struct GraphedFunction::Graph {};
 
 void GraphedFunction::capture(const std::vector<torch::Tensor>&) {
-  throw std::runtime_error("GraphedFunction: this build's LibTorch has no CUDA, so no CUDA graphs");
+  throw std::runtime_error(
+      "GraphedFunction: this build captures no CUDA graphs (a CPU LibTorch, or SFVO_ENABLE_CUDA_GRAPHS=OFF)");
 }
 
 std::vector<torch::Tensor> GraphedFunction::operator()(const std::vector<torch::Tensor>& inputs) {

@@ -8,7 +8,8 @@
 
 namespace sfvo {
 
-/// True where this build's LibTorch can capture CUDA graphs (a CUDA build; a visible GPU aside).
+/// True where this build can capture CUDA graphs: a CUDA LibTorch, and SFVO_ENABLE_CUDA_GRAPHS on
+/// (a visible GPU aside).
 bool cuda_graphs_available();
 
 /// A function of tensors on a CUDA device, captured once as a CUDA graph and replayed: each call

@@ -12,6 +12,7 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/exported_names.h"
+#include "sfvo/model/unimatch/attention.h"
 #include "sfvo/training/checkpoint.h"
 
 namespace sfvo::deploy {
@@ -105,6 +106,11 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   // the model runs where it was traced; sfvo_infer checks this attribute against --device.
   const auto traced_on = network->parameters().front().device();
   module.register_attribute("device", c10::StringType::get(), std::string(traced_on.is_cuda() ? "cuda" : "cpu"));
+  // The trace keeps the attention precision of the moment it ran (a trace has no branches): float16
+  // kernels for float32 attention where TF32 was allowed on CUDA (unimatch::attention_in_half_under_tf32).
+  const auto probe = torch::zeros({1, 1, 8}, torch::TensorOptions().device(traced_on));
+  module.register_attribute("attention_dtype", c10::StringType::get(),
+                            std::string(unimatch::attention_in_half_under_tf32(probe, probe, probe) ? "float16" : "float32"));
 
   // Example inputs of the exported size: a textured pair, so that every branch is exercised.
   const auto device = network->parameters().front().device();

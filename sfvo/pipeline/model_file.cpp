@@ -1,5 +1,6 @@
 #include "sfvo/pipeline/model_file.h"
 
+#include <ATen/Context.h>
 #include <torch/script.h>
 
 #include <filesystem>
@@ -93,6 +94,17 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
   if (model.device != wanted) {
     throw_input_error(path, 0, "a model exported for " + wanted + " (sfvo_export --device " + wanted + ")",
                       "one exported for " + model.device);
+  }
+  if (m.hasattr("attention_dtype")) {
+    model.attention_dtype = attribute(m, path, "attention_dtype", &c10::IValue::isString, "str").toStringRef();
+    if (model.attention_dtype != "float32" && model.attention_dtype != "float16") {
+      throw_input_error(path, 0, "attention_dtype float32 or float16", "'" + model.attention_dtype + "'");
+    }
+  }
+  // Strict float32 asked for (TF32 off) cannot be had from a trace that holds float16 attention.
+  if (model.attention_dtype == "float16" && device.is_cuda() && !at::globalContext().allowTF32CuBLAS()) {
+    throw_input_error(path, 0, "a model traced in strict float32 (sfvo_export --no-tf32) while TF32 is off",
+                      "one whose attention runs in float16");
   }
   const std::string mode = attribute(m, path, "solver_mode", &c10::IValue::isString, "str").toStringRef();
   if (mode != "decoupled" && mode != "coupled") throw_input_error(path, 0, "solver_mode decoupled or coupled", "'" + mode + "'");

@@ -31,6 +31,10 @@ struct SfvoModelFile {
   double min_disparity = 0.0;
   std::string config_json;  ///< the resolved config of the run it came from
   std::string device;       ///< "cpu" or "cuda": where it was traced, and so where it runs
+  /// "float32", or "float16" where it was traced on CUDA with TF32 allowed: the trace then runs its
+  /// float32 attention in the float16 kernels whatever the runtime's TF32 setting (exports before
+  /// the attribute: float32).
+  std::string attention_dtype = "float32";
   /// The traced solver's options, where the export has pair_problem and records them all (exports
   /// before it do not): the runtime then solves pair_problem's correspondences itself, with the
   /// fused CUDA kernel on CUDA (solver implementation auto).
@@ -38,8 +42,9 @@ struct SfvoModelFile {
 };
 
 /// Loads an exported model onto `device` after check_sfvo_model's checks, and reads its attributes.
-/// Throws InputError naming the file and the attribute that is missing or of the wrong type, or
-/// when the model was exported for another device type.
+/// Throws InputError naming the file and the attribute that is missing or of the wrong type, when
+/// the model was exported for another device type, or when its attention is float16 and TF32 is
+/// off (configure_cuda_math(false): strict float32 asked for).
 SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device);
 
 /// The model as the odometry's network: its `stereo` method per frame, and per frame pair its

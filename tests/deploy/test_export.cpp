@@ -1,4 +1,5 @@
 // TorchScript export: the traced module against the C++ network, from C++ and from Python.
+#include <ATen/Context.h>
 #include <catch2/catch.hpp>
 
 #include <torch/csrc/jit/ir/constants.h>
@@ -183,8 +184,18 @@ TEST_CASE("the inference loader reads an export's attributes and refuses another
   CHECK(model.solver_mode == sfvo::PnpMode::kCoupled);
   CHECK(model.solver_iterations == 8);
   CHECK(model.device == "cpu");
+  CHECK(model.attention_dtype == "float32");  // a CPU trace holds the float32 reference attention
   CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(path, torch::Device(torch::kCUDA, 0)),
                     Catch::Contains(path) && Catch::Contains("exported for cpu"));
+  {
+    auto altered = torch::jit::load(path);
+    altered._ivalue()->setAttr("attention_dtype", std::string("bfloat16"));
+    const std::string bad = sfvo::test::make_temp_dir("sfvo_export_bad") + "/bfloat16_attention.pt";
+    altered.save(bad);
+    CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(bad, torch::kCPU),
+                      Catch::Contains(bad) && Catch::Contains("attention_dtype float32 or float16") &&
+                          Catch::Contains("bfloat16"));
+  }
   // The odometry's network (stereo per frame, then the pair) returns the model's own pose and no
   // translation maps.
   auto network = sfvo::pipeline::torchscript_network(model);
@@ -346,4 +357,21 @@ TEST_CASE("training can start from an exported model's weights, fp16 ones widene
   const std::string junk = sfvo::test::make_temp_dir("sfvo_export") + "/junk.pt";
   std::ofstream(junk) << "not a model";
   CHECK_THROWS_WITH(sfvo::training::load_checkpoint_weights(junk, *fresh), Catch::Contains(junk));
+}
+
+TEST_CASE("on CUDA a trace made with TF32 allowed holds float16 attention, which strict float32 refuses",
+          "[deploy][export][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  const torch::Device cuda(torch::kCUDA);
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  net->to(cuda);
+  at::globalContext().setAllowTF32CuBLAS(true);
+  const std::string fast = export_to_file(net, "cuda_tf32.pt");
+  at::globalContext().setAllowTF32CuBLAS(false);
+  const std::string strict = export_to_file(net, "cuda_strict.pt");
+  CHECK(sfvo::pipeline::load_sfvo_model(strict, cuda).attention_dtype == "float32");
+  CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(fast, cuda), Catch::Contains(fast) && Catch::Contains("--no-tf32"));
+  at::globalContext().setAllowTF32CuBLAS(true);
+  CHECK(sfvo::pipeline::load_sfvo_model(fast, cuda).attention_dtype == "float16");
+  at::globalContext().setAllowTF32CuBLAS(false);
 }

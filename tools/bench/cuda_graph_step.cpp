@@ -10,7 +10,7 @@ GraphTiming time_cuda_graph(const std::function<void()>& step, const std::functi
                             const torch::Device& device, int warmup, int iters) {
   GraphTiming result;
   if (!cuda_graphs_available()) {
-    result.error = "this build's LibTorch has no CUDA";
+    result.error = "this build captures no CUDA graphs (a CPU LibTorch, or SFVO_ENABLE_CUDA_GRAPHS=OFF)";
     return result;
   }
   // The step reads and writes buffers of its own, so the graph has no inputs or outputs to copy.

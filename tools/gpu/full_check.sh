@@ -27,9 +27,10 @@ if ! cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   tail -30 "$out/configure.log"
   [ -f "$out/build.log" ] && grep -E "error|Error" -A5 "$out/build.log" | head -60
   # The profiler's C++ API is the part most likely to differ in a new LibTorch, and unity batches
-  # the likeliest to meet a CUDA-only name clash: without both, once more.
-  echo "again without sfvo_bench's profiler and unity batches"
-  if ! cmake -S . -B "$build" -DSFVO_BENCH_PROFILER=OFF -DSFVO_UNITY_BUILD=OFF >>"$out/configure.log" 2>&1 ||
+  # the likeliest to meet a CUDA-only name clash, the graph capture the newest CUDA-only code:
+  # without all three, once more.
+  echo "again without sfvo_bench's profiler, unity batches and CUDA graphs"
+  if ! cmake -S . -B "$build" -DSFVO_BENCH_PROFILER=OFF -DSFVO_UNITY_BUILD=OFF -DSFVO_ENABLE_CUDA_GRAPHS=OFF >>"$out/configure.log" 2>&1 ||
      ! cmake --build "$build" -j "$(nproc)" >"$out/build.log" 2>&1; then
     grep -E "error|Error" -A5 "$out/build.log" | head -40
     echo "falling back to tools/gpu/solver_check.sh (no OpenCV; the headline figures only)"

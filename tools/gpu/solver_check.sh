@@ -27,9 +27,10 @@ targets=()
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   grep -E "error|Error" -A5 "$out/build.log" | head -60
   # The profiler's C++ API is the part most likely to differ in a new LibTorch, and unity batches
-  # the likeliest to meet a CUDA-only name clash: without both, once more.
-  echo "build failed; again without sfvo_bench's profiler and unity batches"
-  cmake -S . -B build-gpu -DSFVO_BENCH_PROFILER=OFF -DSFVO_UNITY_BUILD=OFF >>"$out/configure.log" 2>&1
+  # the likeliest to meet a CUDA-only name clash, the graph capture the newest CUDA-only code:
+  # without all three, once more.
+  echo "build failed; again without sfvo_bench's profiler, unity batches and CUDA graphs"
+  cmake -S . -B build-gpu -DSFVO_BENCH_PROFILER=OFF -DSFVO_UNITY_BUILD=OFF -DSFVO_ENABLE_CUDA_GRAPHS=OFF >>"$out/configure.log" 2>&1
   cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
 fi
 echo "build ok"
