@@ -57,9 +57,8 @@ void GraphedFunction::capture(const std::vector<torch::Tensor>& inputs) {
   auto graph = std::make_unique<Graph>();
   for (const auto& x : inputs) graph->inputs.push_back(x.defined() ? x.clone() : x);
   // Capture wants a stream other than the legacy default one, and the warm-up runs there too, so
-  // that the allocator's blocks the capture reuses belong to that stream.
-  // Host synchronisations around the capture (once per signature) order it after the clones above
-  // and the caller's work, and the replays after it.
+  // that the allocator's blocks the capture reuses belong to that stream. Host synchronisations
+  // around it (once per signature) order it after the clones above and the replays after it.
   auto side = c10::cuda::getStreamFromPool(/*isHighPriority=*/false, device.index());
   auto current = c10::cuda::getCurrentCUDAStream(device.index());
   current.synchronize();

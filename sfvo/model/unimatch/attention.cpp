@@ -108,7 +108,7 @@ bool attention_in_half_under_tf32(const torch::Tensor& q, const torch::Tensor& k
   // max |error| 5e-7 and 1.6e-4, the unfused TF32 products' 2.1e-4). Float16's range, 65504, is far
   // above the layer-normed, projected tokens these attentions see. Training keeps float32: its
   // gradients are not checked against float16's range.
-  return q.is_cuda() && q.scalar_type() == torch::kFloat32 && k.scalar_type() == torch::kFloat32 &&
+  return compat::kHasScaledDotProductAttention && q.is_cuda() && q.scalar_type() == torch::kFloat32 && k.scalar_type() == torch::kFloat32 &&
          v.scalar_type() == torch::kFloat32 && at::globalContext().allowTF32CuBLAS() && !needs_gradient(q, k, v);
 }
 
