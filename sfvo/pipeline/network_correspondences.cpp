@@ -51,7 +51,9 @@ NetworkCorrespondences::NetworkCorrespondences(std::shared_ptr<CorrespondenceNet
 }
 
 FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) {
-  Stopwatch watch;
+  // On the model's device: a CUDA stopwatch waits for the queued kernels, so that each stage's
+  // time is its own rather than landing in the first stage that reads a result on the host.
+  Stopwatch watch(options_.device);
   const dataset::StereoFrame a = sequence.frame(i), b = sequence.frame(i + 1);
   const int W = a.left.cols, H = a.left.rows;
   const auto [w, h] = network_input_size(W, H, options_);
