@@ -9,11 +9,8 @@ namespace sfvo::bench {
 GraphTiming time_cuda_graph(const std::function<void()>& step, const std::function<void(int)>& before_replay,
                             const torch::Device& device, int warmup, int iters) {
   GraphTiming result;
-  if (!cuda_graphs_available()) {
-    result.error = "this build captures no CUDA graphs (a CPU LibTorch, or SFVO_ENABLE_CUDA_GRAPHS=OFF)";
-    return result;
-  }
-  // The step reads and writes buffers of its own, so the graph has no inputs or outputs to copy.
+  // The step reads and writes buffers of its own, so the graph has no inputs or outputs to copy. A
+  // build without CUDA graphs throws from the first call, as a failed capture does.
   GraphedFunction graph(
       [&](const std::vector<torch::Tensor>&) {
         step();

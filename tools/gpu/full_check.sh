@@ -93,17 +93,18 @@ stage bench_match_tf32 60 "$bench" match --devices cuda --tf32
 if [ -n "${UNIMATCH_SRC:-}" ]; then
   stage bench_official_tf32 60 python3 tools/bench_unimatch_official.py "$UNIMATCH_SRC" --tf32
 fi
-# sfvo_infer on CUDA, plainly and with --cuda-graph: the carried checkpoint below, or else the
-# untrained network of configs/synthetic_small.json.
-infer_source=${SFVO_PRECISION_CHECKPOINT:-runs/gpu_synthetic_small/checkpoint.pt}
+# A trained checkpoint, carried, for the infer and precision stages.
+checkpoint=${SFVO_PRECISION_CHECKPOINT:-runs/gpu_synthetic_small/checkpoint.pt}
+# sfvo_infer on CUDA, plainly and with --cuda-graph: that checkpoint, or else the untrained network
+# of configs/synthetic_small.json.
+infer_source=$checkpoint
 [ -f "$infer_source" ] || infer_source=configs/synthetic_small.json
 if [[ "$stages" == all || ",$stages," == *",infer,"* ]]; then
   echo "== infer"
   timeout 150 bash tools/gpu/infer_check.sh "$build" "$infer_source" 2>&1 | tee "$out/infer.txt" || echo "infer: exit $?"
 fi
-# The accuracy cost of mixed precision: a trained checkpoint (carried) on a held-out sfvo_synth
-# sequence rendered here (evaluate.sh's static one: seed 9001, 640x192, 60 frames).
-checkpoint=${SFVO_PRECISION_CHECKPOINT:-runs/gpu_synthetic_small/checkpoint.pt}
+# The accuracy cost of mixed precision: the checkpoint on a held-out sfvo_synth sequence rendered
+# here (evaluate.sh's static one: seed 9001, 640x192, 60 frames).
 if [[ "$stages" == all || ",$stages," == *",precision,"* ]] && [ -f "$checkpoint" ]; then
   "$build/tools/sfvo_synth" --out .device-data/kitti_static --frames 60 --seed 9001 --width 640 --height 192 \
     --no-gray --textures .device/shared/textures >/dev/null

@@ -34,8 +34,9 @@ if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1 || { grep -E "error|Error" -A5 "$out/build.log" | head -60; exit 1; }
 fi
 echo "build ok"
+# Each stage bounded, so one slow stage cannot cost the others' results.
+stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
 if [ "${SFVO_GPU_LEAN:-}" = 4 ]; then
-  stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
   stage bench_e2e 70 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --warmup 3 --iters 10 --cuda-graph
   stage bench_attention 20 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
   stage test_core 30 ./build-gpu/tests/core/test_core "[cuda]"
@@ -44,7 +45,6 @@ if [ "${SFVO_GPU_LEAN:-}" = 4 ]; then
   exit 0
 fi
 if [ "${SFVO_GPU_LEAN:-}" = 3 ]; then
-  stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
   stage bench_attention 30 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
   mkdir -p .device/traces
   profile=(--profile .device/traces/e2e --profile-frames 5)
@@ -73,8 +73,6 @@ fi
 for t in core solver model; do
   if [ -x ./build-gpu/tests/$t/test_$t ]; then ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -4 || true; fi
 done
-# Each stage bounded, so one slow stage cannot cost the others' results.
-stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
 [ -z "${SFVO_GPU_QUICK:-}" ] && stage bench_matmul 30 ./build-gpu/tools/bench/sfvo_bench matmul
 stage bench_pnp 60 ./build-gpu/tools/bench/sfvo_bench pnp --repeats "$([ -n "${SFVO_GPU_QUICK:-}" ] && echo 10 || echo 50)"
 if [ "${SFVO_GPU_LEAN:-}" = 2 ]; then
