@@ -11,17 +11,22 @@
 
 namespace sfvo::pipeline {
 
-int64_t check_sfvo_model(const std::string& path) {
+namespace {
+
+// Read on the CPU: the attributes are checked before anything is moved to a device.
+torch::jit::Module read_torchscript(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) throw_input_error(path, "model file not found");
-  torch::jit::Module module;
   try {
-    module = torch::jit::load(path, torch::kCPU);
+    return torch::jit::load(path, torch::kCPU);
   } catch (const c10::Error& e) {
     // The first line of LibTorch's message says what was wrong; the rest is a C++ backtrace.
     std::string reason = e.what_without_backtrace();
     reason = reason.substr(0, reason.find('\n'));
     throw_input_error(path, 0, "a TorchScript SFVO model (torch.jit.save archive)", "a file TorchScript cannot read (" + reason + ")");
   }
+}
+
+int64_t check_format_version(const torch::jit::Module& module, const std::string& path) {
   if (!module.hasattr("sfvo_format_version")) {
     throw_input_error(path, 0, "an SFVO model (a TorchScript module with the attribute sfvo_format_version)",
                       "a TorchScript module without it: not an SFVO model");
@@ -37,8 +42,6 @@ int64_t check_sfvo_model(const std::string& path) {
   }
   return version;
 }
-
-namespace {
 
 c10::IValue attribute(const torch::jit::Module& module, const std::string& path, const std::string& name,
                       bool (c10::IValue::*is)() const, const char* type) {
@@ -73,11 +76,12 @@ std::optional<PnpOptions> solver_options(const torch::jit::Module& m, const std:
 
 }  // namespace
 
+int64_t check_sfvo_model(const std::string& path) { return check_format_version(read_torchscript(path), path); }
+
 SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& device) {
-  check_sfvo_model(path);
   SfvoModelFile model;
-  // Read on the CPU: the attributes are checked before anything is moved to the device.
-  model.module = torch::jit::load(path, torch::kCPU);
+  model.module = read_torchscript(path);
+  check_format_version(model.module, path);
   model.module.eval();
   const auto& m = model.module;
   model.input_height = attribute(m, path, "input_height", &c10::IValue::isInt, "int").toInt();
