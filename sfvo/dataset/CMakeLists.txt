@@ -19,6 +19,7 @@ sfvo_add_library(sfvo_dataset
     synthetic/renderer.cpp
     synthetic/kitti_writer.cpp
     synthetic/euroc_writer.cpp
+    synthetic/sequence_setup.cpp
     synthetic/synth_options.cpp
   DEPS sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(sfvo_dataset PRIVATE SFVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

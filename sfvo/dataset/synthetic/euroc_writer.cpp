@@ -5,7 +5,7 @@
 #include "sfvo/dataset/image_io.h"
 #include "sfvo/dataset/synthetic/renderer.h"
 #include "sfvo/dataset/synthetic/scene.h"
-#include "sfvo/dataset/synthetic/texture.h"
+#include "sfvo/dataset/synthetic/sequence_setup.h"
 #include "sfvo/dataset/synthetic/trajectory.h"
 
 #include <opencv2/imgproc.hpp>
@@ -96,18 +96,10 @@ SynthResult write_euroc_sequence(const SynthOptions& raw_options) {
 
   const double duration_s = (options.frames - 1) / kCameraRateHz;
   const HandheldTrajectory trajectory(options.seed, Eigen::Vector3d(0.0, -1.2, 0.0), Eigen::Vector3d(1.6, 0.4, 1.4));
-  SceneOptions scene_options;
-  scene_options.seed = options.seed;
-  scene_options.dynamic_objects = options.dynamic_objects;
-  scene_options.start_time_s = 0.0;
-  scene_options.end_time_s = duration_s;
-  const auto folders = options.texture_folders.empty() ? default_texture_folders() : options.texture_folders;
-  auto textures = std::make_shared<const TextureBank>(folders, options.seed);
-  result.photo_textures = textures->photo_count();
-  const Scene scene = build_room_scene(trajectory, scene_options, textures);
-  RenderOptions render_options;
-  render_options.threads = options.threads;
-  render_options.antialias = options.antialias;
+  const SequenceSetup setup = sequence_setup(options, duration_s);
+  result.photo_textures = setup.textures->photo_count();
+  const Scene scene = build_room_scene(trajectory, setup.scene, setup.textures);
+  const RenderOptions& render_options = setup.render;
 
   // Ground truth lives in a z-up world (as the Vicon/Leica frames of the real recordings).
   Eigen::Isometry3d T_gt_scene = Eigen::Isometry3d::Identity();

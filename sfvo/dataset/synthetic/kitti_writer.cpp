@@ -6,7 +6,7 @@
 #include "sfvo/dataset/image_io.h"
 #include "sfvo/dataset/synthetic/renderer.h"
 #include "sfvo/dataset/synthetic/scene.h"
-#include "sfvo/dataset/synthetic/texture.h"
+#include "sfvo/dataset/synthetic/sequence_setup.h"
 #include "sfvo/dataset/synthetic/trajectory.h"
 
 #include <opencv2/imgproc.hpp>
@@ -91,18 +91,10 @@ SynthResult write_kitti_sequence(const SynthOptions& raw_options) {
 
   const double duration_s = options.frames / kFrameRateHz;
   const CarTrajectory trajectory(options.seed, duration_s + 10.0);
-  SceneOptions scene_options;
-  scene_options.seed = options.seed;
-  scene_options.dynamic_objects = options.dynamic_objects;
-  scene_options.start_time_s = 0.0;
-  scene_options.end_time_s = duration_s;
-  const auto folders = options.texture_folders.empty() ? default_texture_folders() : options.texture_folders;
-  auto textures = std::make_shared<const TextureBank>(folders, options.seed);
-  result.photo_textures = textures->photo_count();
-  const Scene scene = build_street_scene(trajectory, scene_options, textures);
-  RenderOptions render_options;
-  render_options.threads = options.threads;
-  render_options.antialias = options.antialias;
+  const SequenceSetup setup = sequence_setup(options, duration_s);
+  result.photo_textures = setup.textures->photo_count();
+  const Scene scene = build_street_scene(trajectory, setup.scene, setup.textures);
+  const RenderOptions& render_options = setup.render;
 
   const Eigen::Isometry3d T_w0_inv = trajectory.T_w_c0(0.0).inverse();  // files use world = cam0 at frame 0
   auto offset = [](const Eigen::Vector3d& centre) {
