@@ -24,6 +24,9 @@ targets=()
 # SFVO_GPU_LEAN=4 (a lease of about 4 minutes): e2e with CUDA graphs first, attention, then the
 # core and model [cuda] cases; no profile.
 [ "${SFVO_GPU_LEAN:-}" = 4 ] && targets=(--target sfvo_bench test_core test_model)
+# SFVO_GPU_LEAN=5 (the shortest, for a lease nearly spent): the benchmark alone; e2e with CUDA
+# graphs, then attention. No tests, no profile.
+[ "${SFVO_GPU_LEAN:-}" = 5 ] && targets=(--target sfvo_bench)
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   grep -E "error|Error" -A5 "$out/build.log" | head -60
   # The profiler's C++ API is the part most likely to differ in a new LibTorch, and unity batches
@@ -36,9 +39,15 @@ fi
 echo "build ok"
 # Each stage bounded, so one slow stage cannot cost the others' results.
 stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
-if [ "${SFVO_GPU_LEAN:-}" = 4 ]; then
+if [ "${SFVO_GPU_LEAN:-}" = 4 ] || [ "${SFVO_GPU_LEAN:-}" = 5 ]; then
   stage bench_e2e 70 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --warmup 3 --iters 10 --cuda-graph
   stage bench_attention 20 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
+fi
+if [ "${SFVO_GPU_LEAN:-}" = 5 ]; then
+  rm -f "$out/configure.log" "$out/build.log"
+  exit 0
+fi
+if [ "${SFVO_GPU_LEAN:-}" = 4 ]; then
   stage test_core 30 ./build-gpu/tests/core/test_core "[cuda]"
   stage test_model 60 ./build-gpu/tests/model/test_model "[cuda]"
   rm -f "$out/configure.log" "$out/build.log"
