@@ -10,28 +10,25 @@ namespace sfvo::pipeline {
 
 namespace {
 
-// The order of NetworkFields' tensors through a graph.
+// NetworkFields' tensors in the one order they take through the pair graph.
+constexpr torch::Tensor NetworkFields::*kPairFields[] = {
+    &NetworkFields::disparity_t,         &NetworkFields::disparity_t1,         &NetworkFields::flow_forward,
+    &NetworkFields::flow_backward,       &NetworkFields::intrinsics,           &NetworkFields::rotation_forward,
+    &NetworkFields::translation_forward, &NetworkFields::rotation_backward,    &NetworkFields::translation_backward,
+    &NetworkFields::R_next_cur,          &NetworkFields::t_next_cur,           &NetworkFields::pose_valid};
+constexpr size_t kPairFieldCount = sizeof(kPairFields) / sizeof(kPairFields[0]);
+
 std::vector<torch::Tensor> flatten(const NetworkFields& f) {
-  return {f.disparity_t,       f.disparity_t1,        f.flow_forward,      f.flow_backward,
-          f.intrinsics,        f.rotation_forward,    f.translation_forward, f.rotation_backward,
-          f.translation_backward, f.R_next_cur,       f.t_next_cur,        f.pose_valid};
+  std::vector<torch::Tensor> v;
+  for (const auto field : kPairFields) v.push_back(f.*field);
+  return v;
 }
 
 NetworkFields unflatten(const std::vector<torch::Tensor>& v) {
-  TORCH_CHECK(v.size() == 12, "cuda_graph_network: expected 12 fields from the pair graph, got ", v.size());
+  TORCH_CHECK(v.size() == kPairFieldCount, "cuda_graph_network: expected ", kPairFieldCount,
+              " fields from the pair graph, got ", v.size());
   NetworkFields f;
-  f.disparity_t = v[0];
-  f.disparity_t1 = v[1];
-  f.flow_forward = v[2];
-  f.flow_backward = v[3];
-  f.intrinsics = v[4];
-  f.rotation_forward = v[5];
-  f.translation_forward = v[6];
-  f.rotation_backward = v[7];
-  f.translation_backward = v[8];
-  f.R_next_cur = v[9];
-  f.t_next_cur = v[10];
-  f.pose_valid = v[11];
+  for (size_t i = 0; i < kPairFieldCount; ++i) f.*kPairFields[i] = v[i];
   return f;
 }
 
