@@ -151,6 +151,19 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
     return torch::jit::Stack{c10::ivalue::Tuple::create({match.disparity, match.features})};
   });
   const auto stereo_t = network->match_stereo(left_t, right_t), stereo_t1 = network->match_stereo(left_t1, right_t1);
+  // pair and pair_problem take (left_t, left_t1, disparity_t, features_t, disparity_t1, features_t1,
+  // intrinsics, baseline_m, ...).
+  auto pair_inputs = [](const torch::jit::Stack& s) {
+    model::SfvoInputs in;
+    in.left_t = s[0].toTensor();
+    in.left_t1 = s[1].toTensor();
+    in.intrinsics = s[6].toTensor();
+    in.baseline_m = s[7].toTensor();
+    return in;
+  };
+  auto stereo_at = [](const torch::jit::Stack& s, size_t i) -> model::StereoMatch {
+    return {s[i].toTensor(), s[i + 1].toTensor()};
+  };
   add_traced_method(
       module, "pair",
       {left_t, left_t1, stereo_t.disparity, stereo_t.features, stereo_t1.disparity, stereo_t1.features, intrinsics,
@@ -158,15 +171,10 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
       {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m",
        "R_init", "t_init"},
       [&](torch::jit::Stack s) {
-        model::SfvoInputs in;
-        in.left_t = s[0].toTensor();
-        in.left_t1 = s[1].toTensor();
-        in.intrinsics = s[6].toTensor();
-        in.baseline_m = s[7].toTensor();
+        auto in = pair_inputs(s);
         in.R_init = s[8].toTensor();
         in.t_init = s[9].toTensor();
-        return pose_tuple(network->forward_with_stereo(in, {s[2].toTensor(), s[3].toTensor()},
-                                                       {s[4].toTensor(), s[5].toTensor()}));
+        return pose_tuple(network->forward_with_stereo(in, stereo_at(s, 2), stereo_at(s, 4)));
       });
   // `pair` without its solve: the same fields and the bidirectional problem the solver would take
   // (points, bearings, masks; the weights are the confidence maps flattened).
@@ -176,14 +184,9 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
        baseline},
       {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m"},
       [&](torch::jit::Stack s) {
-        model::SfvoInputs in;
-        in.left_t = s[0].toTensor();
-        in.left_t1 = s[1].toTensor();
-        in.intrinsics = s[6].toTensor();
-        in.baseline_m = s[7].toTensor();
+        auto in = pair_inputs(s);
         in.solve = false;
-        const auto out = network->forward_with_stereo(in, {s[2].toTensor(), s[3].toTensor()},
-                                                      {s[4].toTensor(), s[5].toTensor()});
+        const auto out = network->forward_with_stereo(in, stereo_at(s, 2), stereo_at(s, 4));
         const auto& c = out.confidence;
         const auto& f = out.correspondences.forward;
         const auto& b = out.correspondences.backward;
