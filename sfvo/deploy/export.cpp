@@ -218,7 +218,7 @@ model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string*
   if (solver_iterations > 0) config.solver.iterations = solver_iterations;
   config::validate(config, path + " (config/resolved)");
   model::SfvoNetwork network(config.model, config.solver);
-  training::load_checkpoint_weights(path, *network);
+  training::load_checkpoint_weights(contents, path, *network);
   if (config_json != nullptr) *config_json = found->second;
   return network;
 }

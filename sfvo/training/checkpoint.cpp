@@ -386,4 +386,10 @@ void load_checkpoint_weights(const std::string& path, torch::nn::Module& module,
   restore_model(read_entries(path), module, prefixes);
 }
 
+void load_checkpoint_weights(const CheckpointContents& contents, const std::string& path, torch::nn::Module& module,
+                             const std::vector<std::string>& prefixes) {
+  restore_model(Reader{path, Entries{contents.strings, contents.integers, contents.floats, contents.tensors}}, module,
+                prefixes);
+}
+
 }  // namespace sfvo::training

@@ -70,6 +70,11 @@ struct CheckpointContents {
 /// Throws InputError naming the path for a file that is not an sfvo checkpoint of this version.
 CheckpointContents read_checkpoint(const std::string& path);
 
+/// load_checkpoint_weights from contents that read_checkpoint returned for `path`, so that a caller
+/// that needs the contents too reads the file once. Errors name `path`.
+void load_checkpoint_weights(const CheckpointContents& contents, const std::string& path, torch::nn::Module& module,
+                             const std::vector<std::string>& prefixes = {});
+
 /// The torch CPU generator state, and CUDA's when CUDA is available (for checkpoints).
 struct RngState {
   torch::Tensor cpu;

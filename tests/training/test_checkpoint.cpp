@@ -236,3 +236,21 @@ TEST_CASE("a prefix-limited init loads only the selected parameters, under a hea
   // A selected parameter of another shape is still refused.
   CHECK_THROWS_WITH(load_checkpoint_weights(path, *other, {"fc2."}), Contains("model/fc2.weight: expected [2, 16]"));
 }
+
+TEST_CASE("weights load from contents already read, with the same checks and the file named", "[training][checkpoint]") {
+  torch::manual_seed(4);
+  TinyNet net;
+  const std::string path = sfvo::test::make_temp_dir("ckpt") + "/c.pt";
+  save_checkpoint(path, *net, nullptr, {});
+  const auto contents = read_checkpoint(path);
+  torch::manual_seed(5);
+  TinyNet fresh;
+  REQUIRE_FALSE(torch::equal(fresh->named_parameters()["fc1.weight"], net->named_parameters()["fc1.weight"]));
+  load_checkpoint_weights(contents, path, *fresh);
+  for (const auto& item : net->named_parameters()) CHECK(torch::equal(fresh->named_parameters()[item.key()], item.value()));
+  OtherNet other(2, true);
+  CHECK_THROWS_WITH(load_checkpoint_weights(contents, path, *other), Contains("c.pt") && Contains("missing from the checkpoint"));
+  auto partial = contents;
+  partial.tensors.erase("model/fc1.bias");
+  CHECK_THROWS_WITH(load_checkpoint_weights(partial, path, *fresh), Contains("c.pt") && Contains("model/fc1.bias"));
+}
