@@ -104,16 +104,15 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   module.register_attribute("sfvo_config", c10::StringType::get(), options.config_json);
   // A trace records the device of the tensors it creates (identity warm starts, pixel grids), so
   // the model runs where it was traced; sfvo_infer checks this attribute against --device.
-  const auto traced_on = network->parameters().front().device();
-  module.register_attribute("device", c10::StringType::get(), std::string(traced_on.is_cuda() ? "cuda" : "cpu"));
+  const auto device = network->parameters().front().device();
+  module.register_attribute("device", c10::StringType::get(), std::string(device.is_cuda() ? "cuda" : "cpu"));
   // The trace keeps the attention precision of the moment it ran (a trace has no branches): float16
   // kernels for float32 attention where TF32 was allowed on CUDA (unimatch::attention_in_half_under_tf32).
-  const auto probe = torch::zeros({1, 1, 8}, torch::TensorOptions().device(traced_on));
+  const auto probe = torch::zeros({1, 1, 8}, torch::TensorOptions().device(device));
   module.register_attribute("attention_dtype", c10::StringType::get(),
                             std::string(unimatch::attention_in_half_under_tf32(probe, probe, probe) ? "float16" : "float32"));
 
   // Example inputs of the exported size: a textured pair, so that every branch is exercised.
-  const auto device = network->parameters().front().device();
   const auto image_options = torch::TensorOptions().device(device);
   auto image = [&] { return torch::rand({1, 3, options.height, options.width}, image_options) * 255.0; };
   const double f = static_cast<double>(options.width);

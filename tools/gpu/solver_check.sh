@@ -42,14 +42,10 @@ stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@
 if [ "${SFVO_GPU_LEAN:-}" = 4 ] || [ "${SFVO_GPU_LEAN:-}" = 5 ]; then
   stage bench_e2e 70 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --warmup 3 --iters 10 --cuda-graph
   stage bench_attention 20 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
-fi
-if [ "${SFVO_GPU_LEAN:-}" = 5 ]; then
-  rm -f "$out/configure.log" "$out/build.log"
-  exit 0
-fi
-if [ "${SFVO_GPU_LEAN:-}" = 4 ]; then
-  stage test_core 30 ./build-gpu/tests/core/test_core "[cuda]"
-  stage test_model 60 ./build-gpu/tests/model/test_model "[cuda]"
+  if [ "${SFVO_GPU_LEAN}" = 4 ]; then
+    stage test_core 30 ./build-gpu/tests/core/test_core "[cuda]"
+    stage test_model 60 ./build-gpu/tests/model/test_model "[cuda]"
+  fi
   rm -f "$out/configure.log" "$out/build.log"
   exit 0
 fi
