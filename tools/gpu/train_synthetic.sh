@@ -10,10 +10,8 @@
 # Arguments after the config go to sfvo_train (e.g. --set training.output_dir=...); SFVO_BUILD_DIR
 # picks another build (default build-gpu-full), so that the same script runs a long CPU run here.
 #
-# The data: sequences 00..NN of the config's first training root plus its validation sequence,
-# KITTI layout at the config's sample size, seed 101 + index, every third sequence with two moving
-# cars, 120 frames, textures from .device/shared/textures. The config's init checkpoint, if any,
-# must have been carried to the path the config names.
+# The data: tools/render_training_data.sh, textures from .device/shared/textures. The config's init
+# checkpoint, if any, must have been carried to the path the config names.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 config=$1
@@ -25,29 +23,9 @@ if [ ! -x "$build/train/sfvo_train" ]; then
   SFVO_FULL_TESTS=0 SFVO_STAGES=none bash tools/gpu/full_check.sh >"$out/build_stage.txt" 2>&1 || true
   tail -3 "$out/build_stage.txt"
 fi
-read -r root width height output_dir sequences < <(python3 - "$config" "$@" <<'PY'
-import json, sys
-c = json.load(open(sys.argv[1]))
-for item in sys.argv[2:]:  # --set training.output_dir=... overrides, as sfvo_train applies them
-    if "=" in item and item.startswith("training.output_dir="):
-        c["training"]["output_dir"] = item.split("=", 1)[1]
-train, validation = c["data"]["train"][0], c["data"]["validation"][0]
-names = sorted(set(train["sequences"]) | set(validation["sequences"]))
-s = c["data"]["samples"]
-print(train["root"], s["width"], s["height"], c["training"]["output_dir"], ",".join(names))
-PY
-)
 start=$(date +%s)
-IFS=, read -ra names <<<"$sequences"
-for name in "${names[@]}"; do
-  index=$((10#$name))
-  dynamic=$(( index % 3 == 2 ? 2 : 0 ))
-  "$build/tools/sfvo_synth" --out "$root" --sequence "$name" --seed $((101 + index)) --frames 120 \
-    --width "$width" --height "$height" --no-gray --dynamic "$dynamic" --textures .device/shared/textures \
-    --threads 2 >/dev/null &
-done
-wait
-echo "rendered ${#names[@]} sequences into $root in $(( $(date +%s) - start )) s"
+output_dir=$(SFVO_BUILD_DIR="$build" SFVO_TEXTURES=.device/shared/textures bash tools/render_training_data.sh "$config" "$@")
+echo "rendered the training data in $(( $(date +%s) - start )) s"
 # SIGINT makes sfvo_train write its checkpoint and stop (exit 130).
 status=0
 timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "$@" >"$out/train_stdout.txt" 2>&1 || status=$?
