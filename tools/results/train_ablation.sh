@@ -5,11 +5,15 @@
 #
 #   tools/results/train_ablation.sh OUT_DIR [ARM ...]      (arms: decoupled coupled; default both)
 #
-#   OUT_DIR/pretrain     configs/synthetic_small_pretrain.json                      679 steps
-#   OUT_DIR/ARM/e2e      configs/synthetic_small.json, from pretrain's UniMatch      751 steps
+#   OUT_DIR/pretrain     configs/synthetic_small_pretrain.json, 4 epochs             712 steps
+#   OUT_DIR/ARM/e2e      configs/synthetic_small.json, from pretrain's UniMatch,
+#                        5 epochs                                                    890 steps
 #   OUT_DIR/ARM/long1    configs/synthetic_small_long.json from e2e, lr 5e-5,
-#                        warm-up 200 (the shipped run stopped at 2767 of these)     2856 steps
+#                        warm-up 200                                                2856 steps
 #   OUT_DIR/ARM/long2    the same from long1, warm-up 100, 5 epochs                 1785 steps
+#
+# The shipped model's GPU runs of the first three stages were cut by their time budget, at 679,
+# 751 and 2767 steps of these schedules; here every stage completes its epochs.
 #
 # Resumable across sessions: a stage with OUT_DIR/.../done is skipped, one with a checkpoint and no
 # `done` is resumed (bitwise, docs/training.md), so SIGINT (exit 130) and a rerun lose nothing. The
@@ -46,7 +50,7 @@ stage() {  # stage THREADS DIR CONFIG [--set KEY=VALUE ...]: one training stage,
 arm_chain() {  # arm_chain ARM: the three stages of one arm
   local arm=$1 dir=$out/$1
   stage "$threads" "$dir/e2e" configs/synthetic_small.json --set solver.mode="$arm" \
-    --set training.init.checkpoint="$out/pretrain/checkpoint.pt" &&
+    --set training.init.checkpoint="$out/pretrain/checkpoint.pt" --set training.epochs=5 &&
   stage "$threads" "$dir/long1" configs/synthetic_small_long.json --set solver.mode="$arm" \
     --set training.init.checkpoint="$dir/e2e/checkpoint.pt" --set training.lr=5e-5 \
     --set training.scheduler.warmup_steps=200 &&
@@ -55,7 +59,7 @@ arm_chain() {  # arm_chain ARM: the three stages of one arm
     --set training.scheduler.warmup_steps=100 --set training.epochs=5
 }
 
-stage $((threads * ${#arms[@]})) "$out/pretrain" configs/synthetic_small_pretrain.json || exit $?
+stage $((threads * ${#arms[@]})) "$out/pretrain" configs/synthetic_small_pretrain.json --set training.epochs=4 || exit $?
 pids=()
 for arm in "${arms[@]}"; do
   arm_chain "$arm" &
