@@ -8,7 +8,10 @@
 #   tools/results/synthetic_small.sh [OUT_DIR]     (default runs/results_small)
 #
 # Checkpoints: SFVO_CHECKPOINT (runs/synthetic_small/checkpoint.pt), SFVO_HEAD_DECOUPLED
-# (runs/head_decoupled/checkpoint.pt), SFVO_HEAD_COUPLED (runs/head_coupled/checkpoint.pt).
+# (runs/head_decoupled/checkpoint.pt), SFVO_HEAD_COUPLED (runs/head_coupled/checkpoint.pt), and
+# SFVO_COUPLED, if set: the coupled arm trained end to end like SFVO_CHECKPOINT (a `coupled` row;
+# tools/results/train_ablation.sh trains both, e.g. SFVO_CHECKPOINT=runs/ablation/decoupled/long2/checkpoint.pt
+# SFVO_COUPLED=runs/ablation/coupled/long2/checkpoint.pt).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-runs/results_small}
@@ -22,8 +25,13 @@ mkdir -p "$out/models" "$docs"
 "$build/tools/sfvo_export" --checkpoint "${SFVO_HEAD_COUPLED:-runs/head_coupled/checkpoint.pt}" --weights fp16 \
   --out "$out/models/head_coupled.pt"
 "$build/tools/sfvo_export" --untrained configs/synthetic_small.json --weights fp16 --out "$out/models/untrained.pt"
+names=(sfvo head_decoupled head_coupled untrained)
+if [ -n "${SFVO_COUPLED:-}" ]; then
+  "$build/tools/sfvo_export" --checkpoint "$SFVO_COUPLED" --weights fp16 --out "$out/models/coupled.pt"
+  names+=(coupled)
+fi
 models=()
-for name in sfvo head_decoupled head_coupled untrained; do models+=("$name=$out/models/$name.pt"); done
+for name in "${names[@]}"; do models+=("$name=$out/models/$name.pt"); done
 SFVO_RESULTS_FRAMES=${SFVO_RESULTS_FRAMES:-60} bash tools/results/evaluate.sh "$out/eval" "${models[@]}" \
   >"$docs/table_small.md"
 # The held-out dynamic sequence of evaluate.sh (seed 9002).
