@@ -37,7 +37,6 @@ stage() {  # stage THREADS DIR CONFIG [--set KEY=VALUE ...]: one training stage,
   [ -f "$dir/done" ] && return 0
   local resume=()
   [ -f "$dir/checkpoint.pt" ] && resume=(--resume "$dir/checkpoint.pt")
-  SFVO_BUILD_DIR=$build bash tools/render_training_data.sh "$config" >/dev/null || return 1
   mkdir -p "$dir"
   local status=0
   OMP_NUM_THREADS=$threads "$build/train/sfvo_train" --config "$config" "${resume[@]}" \
@@ -59,6 +58,10 @@ arm_chain() {  # arm_chain ARM: the three stages of one arm
     --set training.scheduler.warmup_steps=100 --set training.epochs=5
 }
 
+# All the data first: the arms side by side would otherwise render the same sequences twice at once.
+for config in configs/synthetic_small_pretrain.json configs/synthetic_small.json configs/synthetic_small_long.json; do
+  SFVO_BUILD_DIR=$build bash tools/render_training_data.sh "$config" >/dev/null || exit 1
+done
 stage $((threads * ${#arms[@]})) "$out/pretrain" configs/synthetic_small_pretrain.json --set training.epochs=4 || exit $?
 pids=()
 for arm in "${arms[@]}"; do
