@@ -4,7 +4,7 @@
 # layout at the config's sample size, seed 101 + index, every third sequence with two moving cars,
 # 120 frames. Complete sequences already there are kept.
 #
-#   tools/render_training_data.sh CONFIG [--set training.output_dir=...]   (prints the output_dir)
+#   tools/render_training_data.sh CONFIG [--set KEY=VALUE ...]   (prints the run's output_dir)
 #
 # Environment: SFVO_BUILD_DIR (build), SFVO_TEXTURES (../shared/textures).
 set -euo pipefail
@@ -13,18 +13,15 @@ config=$1
 shift
 build=${SFVO_BUILD_DIR:-build}
 textures=${SFVO_TEXTURES:-../shared/textures}
-read -r root width height output_dir sequences < <(python3 - "$config" "$@" <<'PY'
+# The config as sfvo_train resolves it, --set overrides included.
+read -r root width height output_dir sequences < <("$build/train/sfvo_train" --config "$config" "$@" --print-config |
+  python3 -c '
 import json, sys
-c = json.load(open(sys.argv[1]))
-for item in sys.argv[2:]:  # --set training.output_dir=... overrides, as sfvo_train applies them
-    if "=" in item and item.startswith("training.output_dir="):
-        c["training"]["output_dir"] = item.split("=", 1)[1]
+c = json.load(sys.stdin)
 train, validation = c["data"]["train"][0], c["data"]["validation"][0]
 names = sorted(set(train["sequences"]) | set(validation["sequences"]))
 s = c["data"]["samples"]
-print(train["root"], s["width"], s["height"], c["training"]["output_dir"], ",".join(names))
-PY
-)
+print(train["root"], s["width"], s["height"], c["training"]["output_dir"], ",".join(names))')
 IFS=, read -ra names <<<"$sequences"
 for name in "${names[@]}"; do
   [ -f "$root/poses/$name.txt" ] && continue  # written last: the sequence is complete
