@@ -105,22 +105,32 @@ Direction prepare(const Correspondences& c, bool forward, bool coupled) {
   return d;
 }
 
-// Solves A x = r for symmetric 3x3 A through the adjugate: no LAPACK call (and no host
-// synchronisation on CUDA), differentiable, and finite for singular A (flagged by the caller).
-torch::Tensor solve_3x3(const torch::Tensor& A, const torch::Tensor& r, torch::Tensor* det_out) {
-  const auto r0 = A.select(1, 0), r1 = A.select(1, 1), r2 = A.select(1, 2);  // rows, [B, 3]
+torch::Tensor matrix_trace(const torch::Tensor& A) { return A.diagonal(0, -2, -1).sum(-1); }
+
+// Solves A x = r for symmetric positive semi-definite 3x3 A through the adjugate: no LAPACK call
+// (and no host synchronisation on CUDA), differentiable, and finite for singular A. The system is
+// first divided by its mean eigenvalue so that det is relative (at most 1) whatever the weights'
+// scale: an absolute threshold on det flags nothing in float32, where det of a tiny A is 0 or
+// denormal and 1/det overflows the backward pass. Returns det(A / mean eigenvalue) in *relative_det
+// (0 where singular) for the caller's conditioning test.
+torch::Tensor solve_3x3(const torch::Tensor& A, const torch::Tensor& r, torch::Tensor* relative_det) {
+  constexpr double kSingularRelativeDet = 1e-30;
+  const auto scale = matrix_trace(A) / 3.0;  // [B]
+  const auto scale_safe = torch::where((scale > 0) & torch::isfinite(scale), scale, torch::ones_like(scale));
+  const auto A_unit = A / scale_safe.view({-1, 1, 1});
+  const auto r_unit = r / scale_safe.unsqueeze(1);
+  const auto r0 = A_unit.select(1, 0), r1 = A_unit.select(1, 1), r2 = A_unit.select(1, 2);  // rows, [B, 3]
   const auto c0 = torch::cross(r1, r2, 1), c1 = torch::cross(r2, r0, 1), c2 = torch::cross(r0, r1, 1);
   const auto det = (r0 * c0).sum(1);  // [B]
-  const auto singular = det.abs() < std::numeric_limits<double>::min() * 1e10;
+  const auto singular = ~(det.abs() > kSingularRelativeDet);  // NaN counts as singular
   const auto det_safe = torch::where(singular, torch::ones_like(det), det);
   // inv(A) has columns c0, c1, c2 over det.
-  const auto x = (c0 * r.select(1, 0).unsqueeze(1) + c1 * r.select(1, 1).unsqueeze(1) + c2 * r.select(1, 2).unsqueeze(1)) /
+  const auto x = (c0 * r_unit.select(1, 0).unsqueeze(1) + c1 * r_unit.select(1, 1).unsqueeze(1) +
+                  c2 * r_unit.select(1, 2).unsqueeze(1)) /
                  det_safe.unsqueeze(1);
-  *det_out = torch::where(singular, torch::zeros_like(det), det);
+  *relative_det = torch::where(singular, torch::zeros_like(det), det);
   return torch::where(singular.unsqueeze(1), torch::zeros_like(x), x);
 }
-
-torch::Tensor matrix_trace(const torch::Tensor& A) { return A.diagonal(0, -2, -1).sum(-1); }
 
 struct TranslationStep {
   torch::Tensor t;        // [B, 3]
@@ -145,10 +155,9 @@ TranslationStep solve_translation(const Direction* fwd, const Direction* bwd, co
   const auto scale = matrix_trace(A) / 3.0;  // [B], mean eigenvalue (A is PSD)
   const auto eye = torch::eye(3, R.options());
   const auto damped = A + (options.relative_damping * scale + 1e-30).view({B, 1, 1}) * eye;
-  torch::Tensor det;
-  auto t = solve_3x3(damped, r, &det);
-  const auto scale_safe = torch::where(scale > 0, scale, torch::ones_like(scale));
-  const auto healthy = (scale > 0) & (det / scale_safe.pow(3) > options.condition_tolerance);
+  torch::Tensor relative_det;
+  auto t = solve_3x3(damped, r, &relative_det);
+  const auto healthy = (scale > 0) & (relative_det > options.condition_tolerance);
   return TranslationStep{t, healthy};
 }
 
@@ -228,6 +237,57 @@ GaussNewtonStep coupled_step(const Direction* fwd, const Direction* bwd, const t
 
 PnpSolverImpl::PnpSolverImpl(const PnpOptions& options) : options_(options) { options_.validate(); }
 
+// Both updates are invariant to a common scale of each kind of weight (Wahba's rotation to w^r,
+// the translation's normal equations to w^t), but float32 is not: a confidence head whose sigmoid
+// saturates gives weights of 1e-20 and below, whose products in H, A and det(A) leave float32's
+// normal range and whose backward pass overflows (issue 8). Dividing each kind by its largest usable
+// value over both directions of a problem keeps the arithmetic at unit scale. The divisor is
+// detached: by that invariance the gradient is the same with or without it.
+torch::Tensor usable_weights(const Correspondences& c, const torch::Tensor& w) {
+  auto usable = torch::isfinite(w) & (w > 0);
+  if (c.mask.defined()) usable = usable & c.mask;
+  return torch::where(usable, w, torch::zeros_like(w)).detach();
+}
+
+torch::Tensor largest_weight(const PnpProblem& problem, bool translation) {
+  torch::Tensor largest;
+  for (const auto* c : {&problem.forward, &problem.backward}) {
+    if (!c->defined()) continue;
+    const auto& w = translation ? c->translation_weights : c->rotation_weights;
+    const auto m = usable_weights(*c, w).amax(1);  // [B]
+    largest = largest.defined() ? torch::maximum(largest, m) : m;
+  }
+  return largest;
+}
+
+// Weights below this, relative to nothing, carry no information (a float32 sigmoid there is a few
+// ulps above 0) and their normalised gradients would overflow: a problem whose largest weight of a
+// kind is smaller counts as having none of that kind.
+constexpr double kNegligibleWeight = 1e-30;
+
+torch::Tensor divide_by(const torch::Tensor& w, const torch::Tensor& largest) {
+  const auto negligible = largest < kNegligibleWeight;
+  const auto divisor = torch::where(negligible, torch::ones_like(largest), largest).unsqueeze(1);  // [B, 1]
+  return torch::where(negligible.unsqueeze(1), torch::zeros_like(w), w / divisor);
+}
+
+PnpProblem with_unit_weight_scale(const PnpProblem& problem, bool coupled) {
+  PnpProblem scaled = problem;
+  const auto largest_r = largest_weight(problem, false);
+  const auto largest_t = coupled ? torch::Tensor() : largest_weight(problem, true);
+  for (auto* c : {&scaled.forward, &scaled.backward}) {
+    if (!c->defined()) continue;
+    const bool shared = c->translation_weights.defined() && c->translation_weights.is_same(c->rotation_weights);
+    c->rotation_weights = divide_by(c->rotation_weights, largest_r);
+    if (coupled) {
+      if (shared) c->translation_weights = c->rotation_weights;
+    } else {
+      c->translation_weights = divide_by(c->translation_weights, largest_t);
+    }
+  }
+  return scaled;
+}
+
 bool PnpSolverImpl::use_fused_solve(const PnpProblem& problem, const torch::Tensor& R_init,
                                     const torch::Tensor& t_init) const {
   // auto takes the kernel on CUDA only, where it is 30 times faster than the tensor path (one launch
@@ -254,6 +314,15 @@ PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tenso
   const bool coupled = options_.mode == PnpMode::kCoupled;
   if (problem.forward.defined()) check_correspondences(problem.forward, "forward", B, options, coupled);
   if (problem.backward.defined()) check_correspondences(problem.backward, "backward", B, options, coupled);
+  return solve_checked(with_unit_weight_scale(problem, coupled), R_init, t_init);
+}
+
+PnpSolution PnpSolverImpl::solve_checked(const PnpProblem& problem, const torch::Tensor& R_init,
+                                         const torch::Tensor& t_init) {
+  const auto& first = problem.forward.defined() ? problem.forward : problem.backward;
+  const int64_t B = first.points.size(0);
+  const auto options = first.points.options();
+  const bool coupled = options_.mode == PnpMode::kCoupled;
   if (use_fused_solve(problem, R_init, t_init)) {
     check_init_argument(R_init, {B, 3, 3}, options, "R_init");
     check_init_argument(t_init, {B, 3}, options, "t_init");

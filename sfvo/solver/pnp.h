@@ -63,7 +63,10 @@ struct PnpSolution {
 ///                A_b = R (sum w^t_b P_b) R^T, r_b = R sum w^t_b P_b R^T X_{t+1}.
 /// Differentiable with respect to points, bearings and weights. No NaN or inf leaves it, in the
 /// forward or the backward pass; degenerate problems are flagged in PnpSolution::valid.
-/// Non-finite entries and points farther than 1e6 m (an overflow guard) are ignored.
+/// Non-finite entries and points farther than 1e6 m (an overflow guard) are ignored. Each kind of
+/// weight is divided by its largest value over both directions first (the solution does not change,
+/// float32 stays in range for weights down to 1e-30); a problem whose weights of a kind all fall
+/// below 1e-30 has none of that kind.
 class PnpSolverImpl : public torch::nn::Module {
  public:
   explicit PnpSolverImpl(const PnpOptions& options = {});
@@ -79,6 +82,9 @@ class PnpSolverImpl : public torch::nn::Module {
   bool use_fused_solve(const PnpProblem& problem, const torch::Tensor& R_init = {}, const torch::Tensor& t_init = {}) const;
 
  private:
+  // forward() after the argument checks and the weight normalisation.
+  PnpSolution solve_checked(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init);
+
   PnpOptions options_;
 };
 TORCH_MODULE(PnpSolver);

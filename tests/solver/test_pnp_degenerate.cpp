@@ -249,3 +249,39 @@ TEST_CASE("solver on CUDA matches the CPU", "[solver][cuda]") {
     CHECK(torch::equal(cpu.valid, gpu.valid.cpu()));
   }
 }
+
+TEST_CASE("vanishing translation weights (a collapsed confidence) solve as at unit scale, gradients finite, in float32",
+          "[solver][degenerate]") {
+  // A confidence head whose translation sigmoid saturates gives weights of 1e-20 and below: the
+  // normal equations then hold products far under float32's normal range, and 1/det in the
+  // backward pass overflowed (issue 8's decoupled arm). The solve is invariant to the weights'
+  // scale, so it must give the unit-scale answer.
+  torch::manual_seed(28);
+  SyntheticSpec spec;
+  spec.batch = 2;
+  spec.points = 200;
+  spec.dtype = torch::kFloat32;
+  const auto data = make_problem(spec);
+  sfvo::PnpOptions options;
+  const auto reference = sfvo::PnpSolver(options)->forward(data.problem);
+  REQUIRE(reference.valid.all().item<bool>());
+  for (double scale : {1e-12, 1e-20, 1e-28}) {
+    INFO("translation weights scaled by " << scale);
+    auto problem = data.problem;
+    problem.forward.translation_weights = problem.forward.translation_weights * scale;
+    problem.backward.translation_weights = problem.backward.translation_weights * scale;
+    const auto solution = solve_and_check_finite(problem);
+    CHECK(solution.valid.all().item<bool>());
+    CHECK(rotation_error_deg(solution.R_next_cur, reference.R_next_cur).max().item<double>() < 1e-3);
+    CHECK((solution.t_next_cur - reference.t_next_cur).abs().max().item<double>() < 1e-4);
+  }
+  // Below 1e-30 (or at 0) the weights carry nothing: the problem has no translation constraint,
+  // which float32's 0 or denormal det(A) must not turn into 0/0 in the backward pass.
+  for (double scale : {1e-35, 0.0}) {
+    INFO("translation weights scaled by " << scale);
+    auto problem = data.problem;
+    problem.forward.translation_weights = problem.forward.translation_weights * scale;
+    problem.backward.translation_weights = problem.backward.translation_weights * scale;
+    CHECK_FALSE(solve_and_check_finite(problem).valid.any().item<bool>());
+  }
+}
