@@ -76,6 +76,8 @@ int main(int argc, char** argv) {
       ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
       ("solver", "decoupled (paper Alg. 1) or coupled (Gauss-Newton)", cxxopts::value<std::string>()->default_value("decoupled"))
       ("iterations", "solver iterations per frame (warm-started)", cxxopts::value<int>()->default_value("10"))
+      ("min-weight-mass", "a frame whose mean confidence is below this keeps the previous motion (0: never)",
+       cxxopts::value<double>()->default_value("0.005"))
       ("scale", "classic: working resolution (0: auto, width <= 700 px)", cxxopts::value<double>()->default_value("0"))
       ("max-points", "correspondences per direction (0: all valid pixels)", cxxopts::value<int64_t>()->default_value("6000"))
       ("save-confidence", "folder for confidence overlays (PNG per frame)", cxxopts::value<std::string>()->default_value(""))
@@ -130,6 +132,7 @@ int main(int argc, char** argv) {
     // residual then use that mode's weights.
     if (model) odometry_options.solver.mode = model->solver_mode;
     odometry_options.solver.iterations = args["iterations"].as<int>();
+    odometry_options.min_weight_mass = args["min-weight-mass"].as<double>();
     odometry_options.covariance = !run.covariance_path.empty();
     // The synthetic ground truth belongs to KITTI's colour camera 2; the plain "kitti" kind opens gray.
     std::string kind = args["dataset"].as<std::string>();

@@ -92,6 +92,30 @@ TEST_CASE("sfvo_infer gt mode writes the trajectory, timings, health, covariance
   CHECK(fs::exists(out + "/conf/000004.png"));
 }
 
+TEST_CASE("sfvo_infer --min-weight-mass decides which frames keep the previous motion", "[pipeline][infer]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const std::string out = test::make_temp_dir("sfvo_infer_mass");
+  // Weight mass is a mean confidence, at most 1: above that no frame is healthy, and the trajectory
+  // keeps the zero motion it starts with; 0 uses every valid solve.
+  const auto none = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
+                              "/none.txt --min-weight-mass 1.5");
+  INFO(none.output);
+  REQUIRE(none.exit_code == 0);
+  CHECK_THAT(none.output, Catch::Contains("0/5 frame pairs healthy"));
+  const auto standing = eval::read_trajectory(out + "/none.txt", eval::TrajectoryFormat::kKitti);
+  REQUIRE(standing.size() == 6);
+  CHECK((standing.position(5) - standing.position(0)).norm() < 1e-9);
+  const auto all = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
+                             "/all.txt --min-weight-mass 0");
+  INFO(all.output);
+  REQUIRE(all.exit_code == 0);
+  CHECK_THAT(all.output, Catch::Contains("5/5 frame pairs healthy"));
+  const auto negative = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
+                                  "/n.txt --min-weight-mass -1");
+  CHECK(negative.exit_code == 2);
+  CHECK_THAT(negative.output, Catch::Contains("min_weight_mass"));
+}
+
 TEST_CASE("sfvo_infer rejects a sequence that does not exist with exit code 2", "[pipeline][infer]") {
   const std::string root = test::make_temp_dir("sfvo_infer_empty");
   const auto r = run_infer("--correspondence classic --root " + root + " --sequence 42 --out " + root + "/t.txt");
