@@ -13,7 +13,7 @@
 int main(int argc, char** argv) {
   cxxopts::Options cli("sfvo_export", "Exports an SFVO checkpoint as a TorchScript model of a fixed input size");
   cli.add_options()
-      ("checkpoint", "training checkpoint (runs/NAME/checkpoint.pt)", cxxopts::value<std::string>())
+      ("checkpoint", "training checkpoint (runs/NAME/checkpoint.pt), or an exported model to export again", cxxopts::value<std::string>())
       ("untrained", "instead of --checkpoint: the freshly initialised network of this experiment config "
                     "(seeded by training.seed; the floor of a results table)", cxxopts::value<std::string>())
       ("out", "TorchScript file to write", cxxopts::value<std::string>())

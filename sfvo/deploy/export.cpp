@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <unordered_set>
 
@@ -202,23 +203,56 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   return module;
 }
 
-model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string* config_json, int solver_iterations) {
-  const auto contents = training::read_checkpoint(path);
-  const auto found = contents.strings.find("config/resolved");
-  if (found == contents.strings.end() || found->second.empty()) {
-    throw_input_error(path, "config/resolved: expected the run's resolved config, got none");
+namespace {
+
+// The resolved config and solver K of an exported model (sfvo_export), or nullopt for any other
+// file: an export can be exported again, with what a newer build traces.
+std::optional<std::pair<std::string, int>> exported_config(const std::string& path) {
+  torch::jit::Module exported;
+  try {
+    exported = torch::jit::load(path, torch::kCPU);
+  } catch (const std::exception&) {  // c10::Error among them: not TorchScript
+    return std::nullopt;
   }
+  if (!exported.hasattr("sfvo_format_version")) return std::nullopt;
+  if (!exported.hasattr("sfvo_config") || !exported.attr("sfvo_config").isString()) {
+    throw_input_error(path, "sfvo_config: expected the exported model's resolved config, got none");
+  }
+  const int iterations = exported.hasattr("solver_iterations") && exported.attr("solver_iterations").isInt()
+                             ? static_cast<int>(exported.attr("solver_iterations").toInt())
+                             : 0;
+  return std::make_pair(exported.attr("sfvo_config").toStringRef(), iterations);
+}
+
+}  // namespace
+
+model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string* config_json, int solver_iterations) {
+  std::string resolved;
+  std::optional<training::CheckpointContents> contents;
+  if (const auto exported = exported_config(path)) {
+    resolved = exported->first;
+    if (solver_iterations <= 0) solver_iterations = exported->second;
+  } else {
+    contents = training::read_checkpoint(path);
+    const auto found = contents->strings.find("config/resolved");
+    if (found != contents->strings.end()) resolved = found->second;
+  }
+  if (resolved.empty()) throw_input_error(path, "config/resolved: expected the run's resolved config, got none");
   config::ExperimentConfig config;
   try {
-    config = config::parse_experiment_config(config::Json::parse(found->second), path + " (config/resolved)");
+    config = config::parse_experiment_config(config::Json::parse(resolved), path + " (config/resolved)");
   } catch (const config::Json::exception& e) {
     throw_input_error(path, std::string("config/resolved: expected JSON, got: ") + e.what());
   }
   if (solver_iterations > 0) config.solver.iterations = solver_iterations;
   config::validate(config, path + " (config/resolved)");
   model::SfvoNetwork network(config.model, config.solver);
-  training::load_checkpoint_weights(contents, path, *network);
-  if (config_json != nullptr) *config_json = found->second;
+  if (contents) {
+    training::load_checkpoint_weights(*contents, path, *network);
+  } else {
+    training::load_checkpoint_weights(path, *network);  // an export's weights, float16 ones widened
+  }
+  if (config_json != nullptr) *config_json = resolved;
   return network;
 }
 

@@ -20,6 +20,7 @@
 namespace {
 
 constexpr int64_t kH = 64, kW = 128;
+constexpr int64_t kUniMatchLayers = 2;  // see perturbed_network
 
 double relative_error(const torch::Tensor& a, const torch::Tensor& b) {
   const auto x = a.to(torch::kFloat64), y = b.to(torch::kFloat64);
@@ -34,7 +35,10 @@ sfvo::model::SfvoNetwork perturbed_network(sfvo::PnpMode mode,
   solver.mode = mode;
   solver.implementation = implementation;
   solver.iterations = 8;
-  sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(), solver);
+  // Two transformer layers, so that the second one's shifted windows and their mask are traced
+  // (with one, a trace that lost the mask's labels went unnoticed: the exports of every trained
+  // model ran their shifted windows unmasked).
+  sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(kUniMatchLayers), solver);
   torch::NoGradGuard no_grad;
   for (auto& p : net->parameters()) p.add_(0.01 * torch::randn_like(p));
   return net;
@@ -329,7 +333,7 @@ TEST_CASE("training can start from an exported model's weights, fp16 ones widene
   for (const auto& p : net->named_parameters()) exported[p.key()] = p.value().to(torch::kHalf).to(torch::kFloat);
 
   torch::manual_seed(99);  // other initial weights
-  sfvo::model::SfvoNetwork fresh(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  sfvo::model::SfvoNetwork fresh(sfvo::test::tiny_network_options(kUniMatchLayers), sfvo::PnpOptions{});
   sfvo::training::load_checkpoint_weights(path, *fresh);
   double largest = 0.0;
   for (const auto& p : fresh->named_parameters()) largest = std::max(largest, sfvo::test::max_abs_diff(p.value(), exported.at(p.key())));
@@ -337,7 +341,7 @@ TEST_CASE("training can start from an exported model's weights, fp16 ones widene
 
   // With prefixes only the UniMatch models come over; the head keeps its own initialisation.
   torch::manual_seed(99);
-  sfvo::model::SfvoNetwork partial(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  sfvo::model::SfvoNetwork partial(sfvo::test::tiny_network_options(kUniMatchLayers), sfvo::PnpOptions{});
   std::map<std::string, torch::Tensor> before;
   for (const auto& p : partial->named_parameters()) before[p.key()] = p.value().clone();
   sfvo::training::load_checkpoint_weights(path, *partial, {"stereo.", "flow."});
@@ -348,7 +352,7 @@ TEST_CASE("training can start from an exported model's weights, fp16 ones widene
   }
 
   // An export of another architecture is refused by name and shape, before anything is copied.
-  auto options = sfvo::test::tiny_network_options();
+  auto options = sfvo::test::tiny_network_options(kUniMatchLayers);
   options.confidence.d_model *= 2;
   sfvo::model::SfvoNetwork wider(options, sfvo::PnpOptions{});
   CHECK_THROWS_WITH(sfvo::training::load_checkpoint_weights(path, *wider),

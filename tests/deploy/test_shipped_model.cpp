@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "sfvo/dataset/open_sequence.h"
+#include "sfvo/deploy/export.h"
 #include "sfvo/dataset/samples.h"
 #include "sfvo/dataset/synthetic/synth_options.h"
 #include "sfvo/loss/flow_supervision.h"
@@ -17,6 +18,10 @@ namespace {
 std::string shipped_model_path() {
   const char* override_path = std::getenv("SFVO_SHIPPED_MODEL");
   return override_path != nullptr ? override_path : SFVO_SHIPPED_MODEL;
+}
+
+double relative_difference(const torch::Tensor& a, const torch::Tensor& b) {
+  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-12)).item<double>();
 }
 
 }  // namespace
@@ -61,4 +66,32 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   // untrained network of its config, exported the same way).
   CHECK(epe < 0.5);
   CHECK(torch::isfinite(out[1].toTensor()).all().item<bool>());
+}
+
+TEST_CASE("the shipped model computes what its network computes, and exports again to the same", "[deploy][shipped]") {
+  // An export traced before the shifted-window labels were traceable ran the second transformer
+  // layer's windows unmasked: its stereo missed the network's by 10-30 % on trained weights.
+  const std::string path = shipped_model_path();
+  std::string config_json;
+  auto network = sfvo::deploy::network_from_checkpoint(path, &config_json);
+  network->eval();
+  CHECK(config_json.find("\"model\"") != std::string::npos);
+  const auto shipped = sfvo::pipeline::load_sfvo_model(path, torch::kCPU);
+  sfvo::deploy::ExportOptions options;
+  options.height = shipped.input_height;
+  options.width = shipped.input_width;
+  options.config_json = config_json;
+  const auto again = sfvo::deploy::export_network(network, options);
+
+  torch::manual_seed(77);
+  const auto left = torch::rand({1, 3, options.height, options.width}) * 255.0;
+  const auto right = torch::roll(left, {-3}, {3});
+  torch::NoGradGuard no_grad;
+  const auto expected = network->match_stereo(left, right);
+  for (const auto& [name, module] : {std::pair{"shipped", shipped.module}, std::pair{"exported again", again}}) {
+    CAPTURE(name);
+    const auto got = module.get_method("stereo")({left, right}).toTupleRef().elements();
+    CHECK(relative_difference(got[0].toTensor(), expected.disparity) < 1e-4);
+    CHECK(relative_difference(got[1].toTensor(), expected.features) < 1e-4);
+  }
 }

@@ -164,28 +164,27 @@ std::pair<int64_t, int64_t> python_slice(int64_t start, int64_t stop, int64_t n)
 }
 
 // The region label of each position of each shifted window, [splits^2, Lw] float32 on the CPU.
+// Upstream's generate_shift_window_attn_mask labels the slices (0, -wh), (-wh, -sh), (-sh, None)
+// of each axis 0, 1, 2 and the pairs of them 3 * row + column, later ones overwriting earlier
+// ones, with Python's slice semantics (slice(-0, None) is the whole axis), so that tiny windows
+// behave identically. Built from tensor operations, not element writes: a trace does not see
+// writes through an accessor and kept the zeros, so that every exported model with two or more
+// transformer layers ran its shifted windows unmasked.
 torch::Tensor shifted_window_labels(const WindowLayout& layout) {
   const int64_t h = layout.height, w = layout.width, wh = layout.window_h(), ww = layout.window_w();
-  const int64_t sh = wh / 2, sw = ww / 2;
-  // Region labels of upstream's generate_shift_window_attn_mask, including its Python slice
-  // semantics (slice(-0, None) is the whole axis), so that tiny windows behave identically.
-  const std::pair<int64_t, int64_t> h_slices[] = {{0, -wh}, {-wh, -sh}, {-sh, kEnd}};
-  const std::pair<int64_t, int64_t> w_slices[] = {{0, -ww}, {-ww, -sw}, {-sw, kEnd}};
-  auto labels = torch::zeros({h, w}, torch::kFloat32);  // [H, W]
-  auto acc = labels.accessor<float, 2>();
-  float count = 0;
-  for (const auto& hs : h_slices) {
-    const auto [h0, h1] = python_slice(hs.first, hs.second, h);
-    for (const auto& ws : w_slices) {
-      const auto [w0, w1] = python_slice(ws.first, ws.second, w);
-      for (int64_t y = h0; y < h1; ++y)
-        for (int64_t x = w0; x < w1; ++x) acc[y][x] = count;
-      count += 1;
-    }
-  }
+  // The last of the three slices of an axis of n that holds each index: the slices are
+  // [0, s1), [s1, max(s1, s2)) and [s2, n), so the last one holding i is 2 from s2 on, else 1 from s1 on.
+  auto axis_region = [](int64_t n, int64_t window) {
+    const int64_t shift = window / 2;
+    const int64_t s1 = python_slice(-window, -shift, n).first, s2 = python_slice(-shift, kEnd, n).first;
+    const auto i = torch::arange(n, torch::kLong);
+    const auto one = torch::ones_like(i), zero = torch::zeros_like(i);
+    return torch::where(i >= s2, 2 * one, torch::where(i >= s1, one, zero));
+  };
+  const auto labels = (3 * axis_region(h, wh).view({h, 1}) + axis_region(w, ww).view({1, w})).to(torch::kFloat32);
   WindowLayout unshifted = layout;
   unshifted.shifted = false;
-  return unshifted.partition(labels.view({1, h * w, 1})).squeeze(2);  // [K*K, Lw]
+  return unshifted.partition(labels.reshape({1, h * w, 1})).squeeze(2);  // [K*K, Lw]
 }
 
 // -100 where two positions of a window lie in different regions: [G, Lw] -> [G, Lw, Lw].
