@@ -60,6 +60,11 @@ bool cuda_or_skip() {
   return false;
 }
 
+double relative_error(const torch::Tensor& a, const torch::Tensor& b) {
+  const auto x = a.to(torch::kCPU, torch::kFloat64), y = b.to(torch::kCPU, torch::kFloat64);
+  return ((x - y).abs().max() / y.abs().max().clamp_min(1e-12)).item<double>();
+}
+
 double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
   REQUIRE(a.sizes() == b.sizes());
   if (a.numel() == 0) return 0.0;

@@ -40,4 +40,7 @@ class StderrCapture {
 /// Largest absolute difference between two tensors of the same shape (as double).
 double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b);
 
+/// Largest absolute difference over the largest magnitude of `b` (as double).
+double relative_error(const torch::Tensor& a, const torch::Tensor& b);
+
 }  // namespace sfvo::test

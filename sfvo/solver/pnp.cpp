@@ -301,10 +301,10 @@ bool PnpSolverImpl::use_fused_solve(const PnpProblem& problem, const torch::Tens
          fused_solver_applies(problem, R_init, t_init);
 }
 
-PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init) {
-  TORCH_CHECK(problem.forward.defined() || problem.backward.defined(),
+PnpSolution PnpSolverImpl::forward(const PnpProblem& input, const torch::Tensor& R_init, const torch::Tensor& t_init) {
+  TORCH_CHECK(input.forward.defined() || input.backward.defined(),
               "PnpSolver: expected forward or backward correspondences, got neither");
-  const auto& first = problem.forward.defined() ? problem.forward : problem.backward;
+  const auto& first = input.forward.defined() ? input.forward : input.backward;
   TORCH_CHECK(first.points.defined() && first.points.dim() == 3, "PnpSolver: expected points [B, N, 3], got ",
               first.points.sizes());
   TORCH_CHECK(first.points.is_floating_point(), "PnpSolver: expected floating point points, got ",
@@ -312,17 +312,9 @@ PnpSolution PnpSolverImpl::forward(const PnpProblem& problem, const torch::Tenso
   const int64_t B = first.points.size(0);
   const auto options = first.points.options();
   const bool coupled = options_.mode == PnpMode::kCoupled;
-  if (problem.forward.defined()) check_correspondences(problem.forward, "forward", B, options, coupled);
-  if (problem.backward.defined()) check_correspondences(problem.backward, "backward", B, options, coupled);
-  return solve_checked(with_unit_weight_scale(problem, coupled), R_init, t_init);
-}
-
-PnpSolution PnpSolverImpl::solve_checked(const PnpProblem& problem, const torch::Tensor& R_init,
-                                         const torch::Tensor& t_init) {
-  const auto& first = problem.forward.defined() ? problem.forward : problem.backward;
-  const int64_t B = first.points.size(0);
-  const auto options = first.points.options();
-  const bool coupled = options_.mode == PnpMode::kCoupled;
+  if (input.forward.defined()) check_correspondences(input.forward, "forward", B, options, coupled);
+  if (input.backward.defined()) check_correspondences(input.backward, "backward", B, options, coupled);
+  const PnpProblem problem = with_unit_weight_scale(input, coupled);
   if (use_fused_solve(problem, R_init, t_init)) {
     check_init_argument(R_init, {B, 3, 3}, options, "R_init");
     check_init_argument(t_init, {B, 3}, options, "t_init");

@@ -82,9 +82,6 @@ class PnpSolverImpl : public torch::nn::Module {
   bool use_fused_solve(const PnpProblem& problem, const torch::Tensor& R_init = {}, const torch::Tensor& t_init = {}) const;
 
  private:
-  // forward() after the argument checks and the weight normalisation.
-  PnpSolution solve_checked(const PnpProblem& problem, const torch::Tensor& R_init, const torch::Tensor& t_init);
-
   PnpOptions options_;
 };
 TORCH_MODULE(PnpSolver);

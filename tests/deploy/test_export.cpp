@@ -22,10 +22,7 @@ namespace {
 constexpr int64_t kH = 64, kW = 128;
 constexpr int64_t kUniMatchLayers = 2;  // see perturbed_network
 
-double relative_error(const torch::Tensor& a, const torch::Tensor& b) {
-  const auto x = a.to(torch::kFloat64), y = b.to(torch::kFloat64);
-  return ((x - y).abs().max() / y.abs().max().clamp_min(1e-12)).item<double>();
-}
+using sfvo::test::relative_error;
 
 // A network with every weight moved off its initialisation, so that each one matters.
 sfvo::model::SfvoNetwork perturbed_network(sfvo::PnpMode mode,

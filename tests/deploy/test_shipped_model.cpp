@@ -6,9 +6,9 @@
 #include <cstdlib>
 
 #include "sfvo/dataset/open_sequence.h"
-#include "sfvo/deploy/export.h"
 #include "sfvo/dataset/samples.h"
 #include "sfvo/dataset/synthetic/synth_options.h"
+#include "sfvo/deploy/export.h"
 #include "sfvo/loss/flow_supervision.h"
 #include "sfvo/pipeline/model_file.h"
 #include "tests/support.h"
@@ -18,10 +18,6 @@ namespace {
 std::string shipped_model_path() {
   const char* override_path = std::getenv("SFVO_SHIPPED_MODEL");
   return override_path != nullptr ? override_path : SFVO_SHIPPED_MODEL;
-}
-
-double relative_difference(const torch::Tensor& a, const torch::Tensor& b) {
-  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-12)).item<double>();
 }
 
 }  // namespace
@@ -91,7 +87,7 @@ TEST_CASE("the shipped model computes what its network computes, and exports aga
   for (const auto& [name, module] : {std::pair{"shipped", shipped.module}, std::pair{"exported again", again}}) {
     CAPTURE(name);
     const auto got = module.get_method("stereo")({left, right}).toTupleRef().elements();
-    CHECK(relative_difference(got[0].toTensor(), expected.disparity) < 1e-4);
-    CHECK(relative_difference(got[1].toTensor(), expected.features) < 1e-4);
+    CHECK(sfvo::test::relative_error(got[0].toTensor(), expected.disparity) < 1e-4);
+    CHECK(sfvo::test::relative_error(got[1].toTensor(), expected.features) < 1e-4);
   }
 }
