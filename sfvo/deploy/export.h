@@ -60,7 +60,8 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
 /// Builds the network of a training checkpoint (its resolved config's model and solver sections)
 /// with its weights, or of an exported model (its sfvo_config and weights, float16 ones widened,
 /// and its solver K), so that an export can be made again. `solver_iterations` > 0 replaces the
-/// solver's K (inference is warm-started and needs fewer). `config_json` receives the resolved config. Throws InputError naming the file.
+/// solver's K (inference is warm-started and needs fewer). `config_json` receives the resolved
+/// config. Throws InputError naming the file.
 model::SfvoNetwork network_from_checkpoint(const std::string& path, std::string* config_json = nullptr,
                                            int solver_iterations = 0);
 
