@@ -146,6 +146,11 @@ int main(int argc, char** argv) {
     const auto summary = sfvo::pipeline::run_sequence(*sequence, odometry, run);
     std::printf("sfvo_infer: %s: %s -> %s\n", sequence->name().c_str(), sfvo::pipeline::to_string(summary).c_str(),
                 run.trajectory_path.c_str());
+    if (summary.frames > 1 && summary.healthy_frames == 0) {
+      std::fprintf(stderr,
+                   "sfvo_infer: warning: no frame pair gave a usable motion, so every pose is the first one; "
+                   "--health writes each pair's state\n");
+    }
     return summary.interrupted ? 130 : 0;
   });
 }

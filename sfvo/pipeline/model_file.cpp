@@ -13,16 +13,22 @@ namespace sfvo::pipeline {
 
 namespace {
 
+[[noreturn]] void refuse_unreadable(const std::string& path, std::string reason) {
+  // The first line says what was wrong; the rest is a C++ backtrace or the code around the fault.
+  reason = reason.substr(0, reason.find('\n'));
+  throw_input_error(path, 0, "a TorchScript SFVO model (torch.jit.save archive)",
+                    "a file TorchScript cannot read (" + reason + ")");
+}
+
 // Read on the CPU: the attributes are checked before anything is moved to a device.
 torch::jit::Module read_torchscript(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) throw_input_error(path, "model file not found");
   try {
     return torch::jit::load(path, torch::kCPU);
   } catch (const c10::Error& e) {
-    // The first line of LibTorch's message says what was wrong; the rest is a C++ backtrace.
-    std::string reason = e.what_without_backtrace();
-    reason = reason.substr(0, reason.find('\n'));
-    throw_input_error(path, 0, "a TorchScript SFVO model (torch.jit.save archive)", "a file TorchScript cannot read (" + reason + ")");
+    refuse_unreadable(path, e.what_without_backtrace());
+  } catch (const std::exception& e) {  // damaged code fails in TorchScript's parser (ErrorReport)
+    refuse_unreadable(path, e.what());
   }
 }
 

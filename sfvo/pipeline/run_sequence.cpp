@@ -182,14 +182,19 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
   summary.frames = estimate.size();
   std::map<std::string, double> stage_sum;
   for (const auto& r : results) {
-    summary.mean_weight_mass += r.weight_mass;
+    if (std::isfinite(r.weight_mass)) {
+      summary.mean_weight_mass += r.weight_mass;
+    } else {
+      ++summary.nonfinite_weight_frames;
+    }
     if (r.healthy) {
       ++summary.healthy_frames;
       summary.mean_residual_px += r.residual_px;
     }
     for (const auto& [name, s] : r.timings) stage_sum[name] += s;
   }
-  if (!results.empty()) summary.mean_weight_mass /= results.size();
+  const size_t finite_weight_frames = results.size() - summary.nonfinite_weight_frames;
+  if (finite_weight_frames > 0) summary.mean_weight_mass /= finite_weight_frames;
   if (summary.healthy_frames > 0) summary.mean_residual_px /= summary.healthy_frames;
   for (const auto& name : stage_names) {
     summary.mean_stage_s.emplace_back(name, results.empty() ? 0.0 : stage_sum[name] / results.size());
@@ -201,7 +206,14 @@ std::string to_string(const RunSummary& s) {
   std::ostringstream out;
   const size_t pairs = s.frames > 0 ? s.frames - 1 : 0;
   out << std::fixed << std::setprecision(3) << s.frames << " poses, " << s.healthy_frames << "/" << pairs
-      << " frame pairs healthy, mean weight mass " << s.mean_weight_mass << ", mean residual " << s.mean_residual_px
+      << " frame pairs healthy, mean weight mass ";
+  if (s.nonfinite_weight_frames < pairs || pairs == 0) {
+    out << s.mean_weight_mass;
+  } else {
+    out << "n/a";
+  }
+  if (s.nonfinite_weight_frames > 0) out << " (" << s.nonfinite_weight_frames << " pairs with non-finite weights)";
+  out << ", mean residual " << s.mean_residual_px
       << " px, " << std::setprecision(1) << (s.seconds > 0 ? pairs / s.seconds : 0.0) << " frames/s (";
   bool first = true;
   for (const auto& [name, seconds] : s.mean_stage_s) {

@@ -38,7 +38,10 @@ struct RunOptions {
 struct RunSummary {
   size_t frames = 0;          ///< poses written (including the first)
   size_t healthy_frames = 0;  ///< frame pairs whose solution was used
-  double mean_weight_mass = 0.0;
+  /// Frame pairs whose weight mass was not finite: a network gave NaN or inf confidence (damaged
+  /// weights, or inputs far outside training); they are unhealthy and kept out of the mean.
+  size_t nonfinite_weight_frames = 0;
+  double mean_weight_mass = 0.0;  ///< over frame pairs with a finite weight mass
   double mean_residual_px = 0.0;  ///< over healthy frames
   double seconds = 0.0;
   bool interrupted = false;
@@ -50,7 +53,8 @@ struct RunSummary {
 /// Throws InputError (naming the file) for a missing or unreadable frame after writing what is done.
 RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odometry, const RunOptions& options);
 
-/// One line: frames, healthy fraction, weight mass, residual, frame rate.
+/// One line: frames, healthy fraction, weight mass (and how many were not finite), residual, frame
+/// rate.
 std::string to_string(const RunSummary& summary);
 
 }  // namespace sfvo::pipeline

@@ -210,6 +210,30 @@ TEST_CASE("the inference loader reads an export's attributes and refuses another
   CHECK(relative_error(fields.t_next_cur, net->forward(c.inputs).pose.t_next_cur) <= 1e-5);
 }
 
+TEST_CASE("a TorchScript archive whose code does not parse is refused with the file's name", "[deploy][export]") {
+  // The archive stores its code uncompressed and the reader checks no CRC, so a damaged byte in the
+  // code reaches TorchScript's parser, whose error is not a c10::Error.
+  torch::jit::Module module("Damaged");
+  module.define("def forward(self, x):\n    return x + 1\n");
+  const std::string path = sfvo::test::make_temp_dir("sfvo_export_damaged") + "/damaged.pt";
+  module.save(path);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string code = "torch.add(x, 1)", damaged = "torch.add(x, $)";
+  size_t replaced = 0;
+  for (auto at = bytes.find(code); at != std::string::npos; at = bytes.find(code, at + 1), ++replaced) {
+    bytes.replace(at, code.size(), damaged);
+  }
+  REQUIRE(replaced >= 1);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  CHECK_THROWS_AS(sfvo::pipeline::check_sfvo_model(path), sfvo::InputError);
+  CHECK_THROWS_WITH(sfvo::pipeline::check_sfvo_model(path),
+                    Catch::Contains(path) && Catch::Contains("TorchScript cannot read"));
+}
+
 TEST_CASE("the runtime solves pair_problem with the traced solver's options to the traced pair's pose",
           "[deploy][export]") {
   auto net = perturbed_network(sfvo::PnpMode::kDecoupled);

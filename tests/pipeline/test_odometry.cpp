@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/eval/trajectory_io.h"
@@ -150,4 +151,53 @@ TEST_CASE("classic confidence down-weights correspondences that contradict the t
   CHECK(weighted < 0.5 * plain);
   CHECK(pair.weight_mass > 0.1);
   CHECK(pair.weight_mass < 1.0);
+}
+
+namespace {
+
+// Ground truth for the first pair, then NaN confidence, as a model with damaged weights gives.
+class NanWeightsAfterFirstPair : public CorrespondenceSource {
+ public:
+  std::string name() const override { return "nan-weights"; }
+  FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override {
+    FramePair p = gt_.pair(sequence, i, timings);
+    if (i == 0) return p;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    p.forward.rotation_weights = torch::full_like(p.forward.rotation_weights, nan);
+    p.backward.rotation_weights = torch::full_like(p.backward.rotation_weights, nan);
+    p.weight_mass = nan;
+    return p;
+  }
+
+ private:
+  GroundTruthCorrespondences gt_;
+};
+
+}  // namespace
+
+TEST_CASE("a run whose network gives NaN weights keeps finite poses and counts those pairs", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  Odometry odometry(OdometryOptions{}, std::make_unique<NanWeightsAfterFirstPair>());
+  RunOptions run;
+  run.trajectory_path = test::make_temp_dir("sfvo_odometry_nan") + "/traj.txt";
+  run.progress = false;
+  const auto summary = run_sequence(*sequence, odometry, run);
+  INFO(to_string(summary));
+  CHECK(summary.frames == 6);
+  CHECK(summary.healthy_frames == 1);
+  CHECK(summary.nonfinite_weight_frames == 4);
+  // The mean is the first pair's mass alone (ground truth: the valid share, near 1), not NaN.
+  CHECK(summary.mean_weight_mass > 0.5);
+  CHECK(summary.mean_weight_mass <= 1.0);
+  CHECK_THAT(to_string(summary), Catch::Contains("4 pairs with non-finite weights"));
+  const auto estimate = eval::read_trajectory(run.trajectory_path, eval::TrajectoryFormat::kKitti);
+  REQUIRE(estimate.size() == 6);
+  for (size_t i = 0; i < estimate.size(); ++i) CHECK(estimate.T_w_c[i].matrix().allFinite());
+  // Unhealthy pairs keep the first pair's motion, so every step has its length.
+  const double step_m = (estimate.position(1) - estimate.position(0)).norm();
+  CHECK(step_m > 0.05);
+  for (size_t i = 2; i < estimate.size(); ++i) {
+    CHECK((estimate.position(i) - estimate.position(i - 1)).norm() == Approx(step_m).epsilon(1e-9));
+  }
 }

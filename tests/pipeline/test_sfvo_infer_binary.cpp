@@ -102,6 +102,7 @@ TEST_CASE("sfvo_infer --min-weight-mass decides which frames keep the previous m
   INFO(none.output);
   REQUIRE(none.exit_code == 0);
   CHECK_THAT(none.output, Catch::Contains("0/5 frame pairs healthy"));
+  CHECK_THAT(none.output, Catch::Contains("warning: no frame pair gave a usable motion"));
   const auto standing = eval::read_trajectory(out + "/none.txt", eval::TrajectoryFormat::kKitti);
   REQUIRE(standing.size() == 6);
   CHECK((standing.position(5) - standing.position(0)).norm() < 1e-9);
@@ -110,6 +111,7 @@ TEST_CASE("sfvo_infer --min-weight-mass decides which frames keep the previous m
   INFO(all.output);
   REQUIRE(all.exit_code == 0);
   CHECK_THAT(all.output, Catch::Contains("5/5 frame pairs healthy"));
+  CHECK_THAT(all.output, !Catch::Contains("warning"));
   const auto negative = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
                                   "/n.txt --min-weight-mass -1");
   CHECK(negative.exit_code == 2);
