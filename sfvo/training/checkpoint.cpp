@@ -156,6 +156,17 @@ Reader read_entries(const std::string& path) {
 }
 
 // Checks every model entry before anything is copied, so a bad file leaves the module untouched.
+// A damaged file can decode to NaN or inf weights, which would reach every loss and pose; the
+// trainer skips non-finite steps, so a checkpoint it wrote never holds them.
+void require_finite(const std::string& path, const std::string& key, const torch::Tensor& value) {
+  if (!value.is_floating_point()) return;
+  const int64_t bad = (~torch::isfinite(value)).sum().item<int64_t>();
+  if (bad > 0) {
+    throw_input_error(path, key + ": expected finite values, got " + std::to_string(bad) + " of " +
+                                std::to_string(value.numel()) + " NaN or inf (a damaged file, or a run that diverged)");
+  }
+}
+
 void restore_model(const Reader& reader, torch::nn::Module& module, const std::vector<std::string>& prefixes = {}) {
   std::vector<std::pair<torch::Tensor, const torch::Tensor*>> copies;
   std::set<std::string> expected;
@@ -167,14 +178,17 @@ void restore_model(const Reader& reader, torch::nn::Module& module, const std::v
     }
     return false;
   };
-  auto expect = [&](const std::string& name, const torch::Tensor& value) {
+  // Buffers are not checked for finite values: a mask may hold -inf by design.
+  auto expect = [&](const std::string& name, const torch::Tensor& value, bool parameter) {
     if (!selected(name)) return;
     const std::string key = "model/" + name;
     expected.insert(key);
-    copies.emplace_back(value, &reader.tensor_like(key, value));
+    const torch::Tensor& stored = reader.tensor_like(key, value);
+    if (parameter) require_finite(reader.path, key, stored);
+    copies.emplace_back(value, &stored);
   };
-  for (const auto& item : module.named_parameters(true)) expect(item.key(), item.value());
-  for (const auto& item : module.named_buffers(true)) expect(item.key(), item.value());
+  for (const auto& item : module.named_parameters(true)) expect(item.key(), item.value(), true);
+  for (const auto& item : module.named_buffers(true)) expect(item.key(), item.value(), false);
   for (const auto& p : prefixes) {
     if (used_prefixes.count(p) == 0) {
       throw_input_error(reader.path, "init prefix \"" + p + "\": expected parameters of the module under it, got none");
@@ -306,6 +320,8 @@ TrainingProgress load_checkpoint(const std::string& path, torch::nn::Module& mod
       Pending p{item.value(), reader.integer(prefix + "step"), {}, {}, {}};
       p.exp_avg = reader.tensor_like(prefix + "exp_avg", item.value());
       p.exp_avg_sq = reader.tensor_like(prefix + "exp_avg_sq", item.value());
+      require_finite(path, prefix + "exp_avg", p.exp_avg);
+      require_finite(path, prefix + "exp_avg_sq", p.exp_avg_sq);
       if (reader.entries.tensors.count(prefix + "max_exp_avg_sq")) {
         p.max_exp_avg_sq = reader.tensor_like(prefix + "max_exp_avg_sq", item.value());
       }

@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 
 #include "sfvo/core/error.h"
@@ -232,6 +233,21 @@ TEST_CASE("a TorchScript archive whose code does not parse is refused with the f
   CHECK_THROWS_AS(sfvo::pipeline::check_sfvo_model(path), sfvo::InputError);
   CHECK_THROWS_WITH(sfvo::pipeline::check_sfvo_model(path),
                     Catch::Contains(path) && Catch::Contains("TorchScript cannot read"));
+}
+
+TEST_CASE("the inference loader refuses an export with NaN weights and names the weight", "[deploy][export]") {
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  auto altered = torch::jit::load(export_to_file(net, "finite.pt"));
+  const auto first = *altered.named_parameters(/*recurse=*/false).begin();
+  auto damaged = first.value.clone();
+  damaged.view(-1)[1] = std::numeric_limits<float>::quiet_NaN();
+  altered._ivalue()->setAttr(first.name, damaged);
+  const std::string bad = sfvo::test::make_temp_dir("sfvo_export_nan") + "/nan_weight.pt";
+  altered.save(bad);
+  CHECK_THROWS_AS(sfvo::pipeline::load_sfvo_model(bad, torch::kCPU), sfvo::InputError);
+  CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(bad, torch::kCPU),
+                    Catch::Contains(bad) && Catch::Contains("finite weights in " + first.name) &&
+                        Catch::Contains("got 1 of " + std::to_string(first.value.numel()) + " NaN or inf"));
 }
 
 TEST_CASE("the runtime solves pair_problem with the traced solver's options to the traced pair's pose",

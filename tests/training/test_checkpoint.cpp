@@ -7,6 +7,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "sfvo/checkpoint/state_dict.h"
 #include "sfvo/core/error.h"
@@ -110,6 +111,38 @@ TEST_CASE("loading names a mis-shaped parameter with both shapes and changes not
   CHECK_THROWS_WITH(load_checkpoint(path, *other, nullptr),
                     Equals(path + ": model/fc2.weight: expected [2, 16] Float, got [1, 16] Float"));
   CHECK(torch::equal(other->named_parameters()["fc1.weight"], before));
+}
+
+TEST_CASE("loading refuses NaN or inf weights and optimizer moments by name and changes nothing",
+          "[training][checkpoint]") {
+  torch::manual_seed(3);
+  TinyNet damaged;
+  auto optimizer = stepped_optimizer(damaged);
+  {
+    torch::NoGradGuard no_grad;
+    damaged->named_parameters()["fc2.bias"][0] = std::numeric_limits<float>::infinity();
+  }
+  const std::string dir = sfvo::test::make_temp_dir("ckpt_nonfinite");
+  save_checkpoint(dir + "/weights.pt", *damaged, &optimizer, {});
+  TinyNet net;
+  const torch::Tensor before = net->named_parameters()["fc1.weight"].clone();
+  CHECK_THROWS_WITH(load_checkpoint(dir + "/weights.pt", *net, nullptr),
+                    StartsWith(dir + "/weights.pt: model/fc2.bias: expected finite values, got 1 of "));
+  CHECK_THROWS_WITH(load_checkpoint_weights(dir + "/weights.pt", *net), Contains("model/fc2.bias: expected finite"));
+  CHECK(torch::equal(net->named_parameters()["fc1.weight"], before));
+  // One NaN in each parameter's second moment: the first parameter in module order is named.
+  TinyNet clean;
+  auto clean_optimizer = stepped_optimizer(clean);
+  for (auto& entry : clean_optimizer.state()) {
+    auto& state = static_cast<torch::optim::AdamWParamState&>(*entry.second);
+    state.exp_avg_sq().view(-1)[0] = std::numeric_limits<float>::quiet_NaN();
+  }
+  save_checkpoint(dir + "/moments.pt", *clean, &clean_optimizer, {});
+  TinyNet resumed;
+  auto resumed_optimizer = stepped_optimizer(resumed);
+  CHECK_NOTHROW(load_checkpoint(dir + "/moments.pt", *resumed, nullptr));  // weights alone are finite
+  CHECK_THROWS_WITH(load_checkpoint(dir + "/moments.pt", *resumed, &resumed_optimizer),
+                    Contains("optimizer/fc1.weight/exp_avg_sq: expected finite values, got 1 of 64"));
 }
 
 TEST_CASE("loading names a checkpoint tensor the module does not have", "[training][checkpoint]") {
