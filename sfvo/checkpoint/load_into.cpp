@@ -37,7 +37,11 @@ std::string LoadReport::summary() const {
 
 LoadReport load_into(torch::nn::Module& module, const StateDict& state, const std::string& source, bool strict) {
   std::vector<std::pair<std::string, torch::Tensor>> targets;
-  for (const auto& item : module.named_parameters()) targets.emplace_back(item.key(), item.value());
+  std::set<std::string> parameters;
+  for (const auto& item : module.named_parameters()) {
+    targets.emplace_back(item.key(), item.value());
+    parameters.insert(item.key());
+  }
   for (const auto& item : module.named_buffers()) targets.emplace_back(item.key(), item.value());
 
   LoadReport report;
@@ -55,6 +59,14 @@ LoadReport load_into(torch::nn::Module& module, const StateDict& state, const st
     if (found->sizes() != target.sizes() || !same_kind) {
       report.mismatched.push_back(name + ": expected " + describe(target) + ", got " + describe(*found));
       continue;
+    }
+    // A damaged download can decode to NaN or inf weights; buffers may hold -inf by design.
+    if (parameters.count(name) && found->is_floating_point()) {
+      const int64_t bad = (~torch::isfinite(*found)).sum().item<int64_t>();
+      if (bad > 0) {
+        throw_input_error(source, name + ": expected finite values, got " + std::to_string(bad) + " of " +
+                                      std::to_string(found->numel()) + " NaN or inf");
+      }
     }
     copies.emplace_back(target, found);
     report.loaded.push_back(name);

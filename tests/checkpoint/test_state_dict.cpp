@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "sfvo/checkpoint/load_into.h"
@@ -141,6 +142,25 @@ TEST_CASE("strict loading names the missing, unexpected and mis-shaped keys", "[
   CHECK(report.missing == std::vector<std::string>{"fc.weight"});
   CHECK(report.unexpected == std::vector<std::string>{"extra.weight"});
   CHECK(report.mismatched.size() == 1);
+}
+
+TEST_CASE("loading refuses a weight with NaN or inf, strict or not, and copies nothing", "[checkpoint]") {
+  torch::manual_seed(4);
+  auto net = std::make_shared<TinyNet>();
+  auto state = sfvo::checkpoint::state_dict_of(*net);
+  for (auto& entry : state.entries) {
+    if (entry.first == "fc.bias") {
+      entry.second = entry.second.clone();
+      entry.second[1] = -std::numeric_limits<float>::infinity();
+    }
+  }
+  auto other = std::make_shared<TinyNet>();
+  const auto before = other->fc->weight.clone();
+  for (bool strict : {true, false}) {
+    CHECK_THROWS_WITH(sfvo::checkpoint::load_into(*other, state, "model.pth", strict),
+                      Catch::Equals("model.pth: fc.bias: expected finite values, got 1 of 2 NaN or inf"));
+  }
+  CHECK(torch::equal(other->fc->weight, before));
 }
 
 TEST_CASE("a checkpoint held in memory loads like the file, and a truncated one names its source", "[checkpoint]") {
