@@ -11,6 +11,7 @@
 #include "sfvo/checkpoint/tensor_records.h"
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
+#include "sfvo/core/zip_checksums.h"
 
 namespace sfvo::checkpoint {
 namespace {
@@ -197,6 +198,7 @@ StateDict load_detected(const std::string& magic, const std::string& path,
 }  // namespace
 
 StateDict load_state_dict(const std::string& path) {
+  verify_zip_file_checksums(path);
   return load_detected(
       read_magic(path), path, [&] { return std::make_unique<caffe2::serialize::PyTorchStreamReader>(path); },
       [&](torch::serialize::InputArchive& archive) { archive.load_from(path, torch::kCPU); });
@@ -204,6 +206,9 @@ StateDict load_state_dict(const std::string& path) {
 
 StateDict load_state_dict_from_memory(const std::string& bytes, const std::string& source) {
   std::istringstream stream(bytes);
+  verify_zip_checksums(stream, source);
+  stream.clear();
+  stream.seekg(0);
   return load_detected(
       bytes.substr(0, 4), source, [&] { return std::make_unique<caffe2::serialize::PyTorchStreamReader>(&stream); },
       [&](torch::serialize::InputArchive& archive) {

@@ -6,7 +6,8 @@ sfvo_add_library(sfvo_core
     error.cpp
     heap_reuse.cpp
     npy.cpp
-    timer.cpp)
+    timer.cpp
+    zip_checksums.cpp)
 add_library(sfvo::core ALIAS sfvo_core)
 # CUDA graph capture (sfvo/core/cuda_graph.h) where LibTorch has CUDA; OFF builds it as unavailable
 # (the GPU scripts' fallback build, should a new LibTorch change the capture API).

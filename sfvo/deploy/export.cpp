@@ -13,6 +13,7 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/exported_names.h"
+#include "sfvo/core/zip_checksums.h"
 #include "sfvo/model/unimatch/attention.h"
 #include "sfvo/training/checkpoint.h"
 
@@ -208,6 +209,7 @@ namespace {
 // The resolved config and solver K of an exported model (sfvo_export), or nullopt for any other
 // file: an export can be exported again, with what a newer build traces.
 std::optional<std::pair<std::string, int>> exported_config(const std::string& path) {
+  verify_zip_file_checksums(path);
   torch::jit::Module exported;
   try {
     exported = torch::jit::load(path, torch::kCPU);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "sfvo/core/error.h"
+#include "sfvo/core/zip_checksums.h"
 #include "sfvo/solver/pnp.h"
 
 namespace sfvo::pipeline {
@@ -23,6 +24,7 @@ namespace {
 // Read on the CPU: the attributes are checked before anything is moved to a device.
 torch::jit::Module read_torchscript(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) throw_input_error(path, "model file not found");
+  verify_zip_file_checksums(path);
   try {
     return torch::jit::load(path, torch::kCPU);
   } catch (const c10::Error& e) {

@@ -12,6 +12,7 @@
 #include "sfvo/core/error.h"
 #include "sfvo/core/exported_names.h"
 #include "sfvo/core/torch_compat.h"
+#include "sfvo/core/zip_checksums.h"
 
 namespace sfvo::training {
 namespace {
@@ -106,6 +107,7 @@ const char* kDictNames[] = {"strings", "integers", "floats", "tensors"};
 
 Reader read_entries(const std::string& path) {
   Reader reader{path, {}};
+  verify_zip_file_checksums(path);
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(path);
@@ -373,6 +375,7 @@ namespace {
 // exported_attribute_name and in float16 where it was exported so: read them as a checkpoint's model/
 // entries, so that fine-tuning can start from a shipped model. Anything else: nullopt.
 std::optional<Reader> read_exported_weights(const std::string& path) {
+  verify_zip_file_checksums(path);
   torch::jit::Module exported;
   try {
     exported = torch::jit::load(path, torch::kCPU);

@@ -5,4 +5,5 @@ sfvo_add_test(test_core
     test_heap_reuse.cpp
     test_exported_names.cpp
     test_cuda_graph.cpp
+    test_zip_checksums.cpp
   DEPS sfvo::core)

@@ -12,6 +12,7 @@
 
 #include "sfvo/core/error.h"
 #include "sfvo/core/npy.h"
+#include "sfvo/core/zip_checksums.h"
 #include "sfvo/deploy/export.h"
 #include "sfvo/pipeline/model_file.h"
 #include "sfvo/training/checkpoint.h"
@@ -211,28 +212,54 @@ TEST_CASE("the inference loader reads an export's attributes and refuses another
   CHECK(relative_error(fields.t_next_cur, net->forward(c.inputs).pose.t_next_cur) <= 1e-5);
 }
 
-TEST_CASE("a TorchScript archive whose code does not parse is refused with the file's name", "[deploy][export]") {
-  // The archive stores its code uncompressed and the reader checks no CRC, so a damaged byte in the
-  // code reaches TorchScript's parser, whose error is not a c10::Error.
+TEST_CASE("a TorchScript archive with damaged code is refused with the file's name", "[deploy][export]") {
   torch::jit::Module module("Damaged");
   module.define("def forward(self, x):\n    return x + 1\n");
-  const std::string path = sfvo::test::make_temp_dir("sfvo_export_damaged") + "/damaged.pt";
-  module.save(path);
+  const std::string dir = sfvo::test::make_temp_dir("sfvo_export_damaged");
+  module.save(dir + "/saved.pt");
   std::string bytes;
   {
-    std::ifstream in(path, std::ios::binary);
+    std::ifstream in(dir + "/saved.pt", std::ios::binary);
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
+  // The archive stores its code uncompressed: one changed character, the length kept.
   const std::string code = "torch.add(x, 1)", damaged = "torch.add(x, $)";
+  const size_t at = bytes.find(code);
+  REQUIRE(at != std::string::npos);
+  const size_t start = bytes.rfind("class Damaged", at);
+  const size_t stop = bytes.find('\n', at);
+  REQUIRE(start != std::string::npos);
+  REQUIRE(stop != std::string::npos);
+  const std::string before = bytes.substr(start, stop + 1 - start);
+  bytes.replace(at, code.size(), damaged);
+  const std::string after = bytes.substr(start, stop + 1 - start);
+  auto write = [&](const std::string& name, const std::string& content) {
+    std::ofstream(dir + "/" + name, std::ios::binary | std::ios::trunc) << content;
+    return dir + "/" + name;
+  };
+  // As a damaged disk leaves it: the entry's CRC-32 no longer matches.
+  const auto changed = write("changed.pt", bytes);
+  CHECK_THROWS_AS(sfvo::pipeline::check_sfvo_model(changed), sfvo::InputError);
+  CHECK_THROWS_WITH(sfvo::pipeline::check_sfvo_model(changed),
+                    Catch::Contains(changed) && Catch::Contains("code/__torch__.py: expected CRC-32"));
+  // With the CRC-32 rewritten too (a tool that edited the file), TorchScript's parser refuses it; its
+  // error is not a c10::Error, and is still reported as the file's.
+  REQUIRE(before.size() == after.size());
+  auto little_endian = [](uint32_t v) {
+    std::string s(4, '\0');
+    for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((v >> (8 * i)) & 0xFF);
+    return s;
+  };
+  const std::string old_crc = little_endian(sfvo::zip_crc32(before)), new_crc = little_endian(sfvo::zip_crc32(after));
   size_t replaced = 0;
-  for (auto at = bytes.find(code); at != std::string::npos; at = bytes.find(code, at + 1), ++replaced) {
-    bytes.replace(at, code.size(), damaged);
+  for (auto p = bytes.find(old_crc); p != std::string::npos; p = bytes.find(old_crc, p + 4), ++replaced) {
+    bytes.replace(p, 4, new_crc);
   }
-  REQUIRE(replaced >= 1);
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
-  CHECK_THROWS_AS(sfvo::pipeline::check_sfvo_model(path), sfvo::InputError);
-  CHECK_THROWS_WITH(sfvo::pipeline::check_sfvo_model(path),
-                    Catch::Contains(path) && Catch::Contains("TorchScript cannot read"));
+  REQUIRE(replaced == 2);  // the local header and the central directory
+  const auto edited = write("edited.pt", bytes);
+  CHECK_THROWS_AS(sfvo::pipeline::check_sfvo_model(edited), sfvo::InputError);
+  CHECK_THROWS_WITH(sfvo::pipeline::check_sfvo_model(edited),
+                    Catch::Contains(edited) && Catch::Contains("TorchScript cannot read"));
 }
 
 TEST_CASE("the inference loader refuses an export with NaN weights and names the weight", "[deploy][export]") {
