@@ -45,10 +45,7 @@ class Archive {
   uint64_t size() const { return size_; }
 
   std::vector<unsigned char> read(uint64_t offset, uint64_t length, const std::string& what) {
-    if (offset > size_ || length > size_ - offset) {
-      throw_input_error(source_, "zip " + what + ": expected it inside the file's " + std::to_string(size_) +
-                                     " bytes, got bytes " + std::to_string(offset) + "+" + std::to_string(length));
-    }
+    require_inside(offset, length, what);
     std::vector<unsigned char> bytes(length);
     in_.seekg(static_cast<std::streamoff>(offset));
     in_.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(length));
@@ -57,7 +54,7 @@ class Archive {
   }
 
   uint32_t crc_of(uint64_t offset, uint64_t length, const std::string& what) {
-    if (offset > size_ || length > size_ - offset) read(offset, length, what);  // throws, naming it
+    require_inside(offset, length, what);
     in_.seekg(static_cast<std::streamoff>(offset));
     std::vector<unsigned char> chunk(1 << 20);
     uint32_t crc = 0;
@@ -71,9 +68,14 @@ class Archive {
     return crc;
   }
 
-  const std::string& source() const { return source_; }
-
  private:
+  void require_inside(uint64_t offset, uint64_t length, const std::string& what) const {
+    if (offset > size_ || length > size_ - offset) {
+      throw_input_error(source_, "zip " + what + ": expected it inside the file's " + std::to_string(size_) +
+                                     " bytes, got bytes " + std::to_string(offset) + "+" + std::to_string(length));
+    }
+  }
+
   std::istream& in_;
   std::string source_;
   uint64_t size_ = 0;

@@ -105,9 +105,9 @@ c10::IValue as_dict_ivalue(const Entries& e, int which) {
 
 const char* kDictNames[] = {"strings", "integers", "floats", "tensors"};
 
-Reader read_entries(const std::string& path) {
+// read_entries for a file whose CRC-32s the caller has checked.
+Reader read_entries_after_crc_check(const std::string& path) {
   Reader reader{path, {}};
-  verify_zip_file_checksums(path);
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(path);
@@ -157,7 +157,11 @@ Reader read_entries(const std::string& path) {
   return reader;
 }
 
-// Checks every model entry before anything is copied, so a bad file leaves the module untouched.
+Reader read_entries(const std::string& path) {
+  verify_zip_file_checksums(path);
+  return read_entries_after_crc_check(path);
+}
+
 // A damaged file can decode to NaN or inf weights, which would reach every loss and pose; the
 // trainer skips non-finite steps, so a checkpoint it wrote never holds them.
 void require_finite(const std::string& path, const std::string& key, const torch::Tensor& value) {
@@ -169,6 +173,7 @@ void require_finite(const std::string& path, const std::string& key, const torch
   }
 }
 
+// Checks every model entry before anything is copied, so a bad file leaves the module untouched.
 void restore_model(const Reader& reader, torch::nn::Module& module, const std::vector<std::string>& prefixes = {}) {
   std::vector<std::pair<torch::Tensor, const torch::Tensor*>> copies;
   std::set<std::string> expected;
@@ -373,9 +378,9 @@ namespace {
 
 // An exported model (sfvo_export) holds the network's parameters and buffers as its own, under
 // exported_attribute_name and in float16 where it was exported so: read them as a checkpoint's model/
-// entries, so that fine-tuning can start from a shipped model. Anything else: nullopt.
+// entries, so that fine-tuning can start from a shipped model. Anything else: nullopt. The caller
+// checks the file's CRC-32s first.
 std::optional<Reader> read_exported_weights(const std::string& path) {
-  verify_zip_file_checksums(path);
   torch::jit::Module exported;
   try {
     exported = torch::jit::load(path, torch::kCPU);
@@ -398,11 +403,12 @@ std::optional<Reader> read_exported_weights(const std::string& path) {
 
 void load_checkpoint_weights(const std::string& path, torch::nn::Module& module,
                              const std::vector<std::string>& prefixes) {
+  verify_zip_file_checksums(path);
   if (auto exported = read_exported_weights(path)) {
     restore_model(*exported, module, prefixes);
     return;
   }
-  restore_model(read_entries(path), module, prefixes);
+  restore_model(read_entries_after_crc_check(path), module, prefixes);
 }
 
 void load_checkpoint_weights(const CheckpointContents& contents, const std::string& path, torch::nn::Module& module,
