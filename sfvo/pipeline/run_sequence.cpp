@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
@@ -87,6 +88,21 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
     if (error) throw_input_error(options.confidence_dir, "cannot create the folder: " + error.message());
   }
 
+  if (!options.ground_truth_path.empty() && options.format == eval::TrajectoryFormat::kKitti) {
+    // KITTI files have no timestamps: an evaluator pairs their poses by line, so a frame without
+    // ground truth (EuRoC's motion capture starts after its cameras) would shift every later pair.
+    std::vector<size_t> missing;
+    for (size_t i = 0; i < frames; ++i) {
+      if (!sequence.has_ground_truth(i)) missing.push_back(i);
+    }
+    if (!missing.empty()) {
+      throw_input_error(options.ground_truth_path,
+                        "expected ground truth for every frame of " + sequence.name() +
+                            " to write it in KITTI format (poses paired by line), got none for " +
+                            std::to_string(missing.size()) + " of " + std::to_string(frames) + " frames (first: " +
+                            std::to_string(missing.front()) + "); use --format tum, whose timestamps pair them");
+    }
+  }
   const bool has_gt = sequence.has_ground_truth(0);
   odometry.reset(0, has_gt ? sequence.T_w_c(0) : Eigen::Isometry3d::Identity());
   eval::Trajectory estimate, ground_truth;

@@ -201,3 +201,54 @@ TEST_CASE("a run whose network gives NaN weights keeps finite poses and counts t
     CHECK((estimate.position(i) - estimate.position(i - 1)).norm() == Approx(step_m).epsilon(1e-9));
   }
 }
+
+namespace {
+
+// A sequence whose first frame has no ground truth, as in EuRoC (the motion capture starts after
+// the cameras).
+class FirstFrameWithoutGroundTruth : public dataset::StereoSequence {
+ public:
+  explicit FirstFrameWithoutGroundTruth(std::unique_ptr<dataset::StereoSequence> inner) : inner_(std::move(inner)) {}
+  std::string name() const override { return inner_->name(); }
+  size_t size() const override { return inner_->size(); }
+  dataset::StereoFrame frame(size_t i) const override { return inner_->frame(i); }
+  StereoCamera camera() const override { return inner_->camera(); }
+  cv::Size image_size() const override { return inner_->image_size(); }
+  int64_t timestamp_ns(size_t i) const override { return inner_->timestamp_ns(i); }
+  bool has_ground_truth(size_t i) const override { return i > 0 && inner_->has_ground_truth(i); }
+  Eigen::Isometry3d T_w_c(size_t i) const override { return inner_->T_w_c(i); }
+  dataset::DenseGroundTruth dense_ground_truth(size_t i, unsigned fields) const override {
+    return inner_->dense_ground_truth(i, fields);
+  }
+
+ private:
+  std::unique_ptr<dataset::StereoSequence> inner_;
+};
+
+}  // namespace
+
+TEST_CASE("ground truth with a frame missing is refused in KITTI format and paired by time in TUM", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  FirstFrameWithoutGroundTruth sequence(dataset::open_sequence("kitti-color", data.root, "00"));
+  const std::string dir = test::make_temp_dir("sfvo_odometry_gt_gap");
+  RunOptions run;
+  run.trajectory_path = dir + "/traj.txt";
+  run.ground_truth_path = dir + "/gt.txt";
+  run.progress = false;
+  {
+    Odometry odometry(OdometryOptions{}, std::make_unique<GroundTruthCorrespondences>());
+    // Written by line, the five poses would pair with estimates 0-4 instead of 1-5.
+    CHECK_THROWS_WITH(run_sequence(sequence, odometry, run),
+                      Catch::Contains(dir + "/gt.txt") && Catch::Contains("none for 1 of 6 frames (first: 0)") &&
+                          Catch::Contains("--format tum"));
+    CHECK_FALSE(std::filesystem::exists(run.trajectory_path));
+  }
+  run.format = eval::TrajectoryFormat::kTum;
+  Odometry odometry(OdometryOptions{}, std::make_unique<GroundTruthCorrespondences>());
+  run_sequence(sequence, odometry, run);
+  const auto estimate = eval::read_trajectory(run.trajectory_path, eval::TrajectoryFormat::kTum);
+  const auto gt = eval::read_trajectory(run.ground_truth_path, eval::TrajectoryFormat::kTum);
+  REQUIRE(estimate.size() == 6);
+  REQUIRE(gt.size() == 5);
+  for (size_t i = 0; i < gt.size(); ++i) CHECK(gt.timestamps_s[i] == estimate.timestamps_s[i + 1]);
+}

@@ -8,7 +8,9 @@
 # Rows: classic (SGBM + DIS), gt (the ground-truth oracle, where the sequence has dense ground
 # truth) and one per NAME=MODEL.pt (exported models: e.g. sfvo=, coupled=, untrained= from
 # `sfvo_export --untrained configs/synthetic.json`). Environment: SFVO_BUILD_DIR (build),
-# SFVO_RESULTS_FRAMES (60).
+# SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of the sequences below; default the two
+# KITTI-layout ones every earlier table used). The EuRoC-layout sequences are distorted, unrectified
+# gray images as in the real dataset, with no dense ground truth: no gt row there.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:?usage: evaluate.sh OUT_DIR [NAME=MODEL.pt ...]}
@@ -18,34 +20,49 @@ frames=${SFVO_RESULTS_FRAMES:-60}
 mkdir -p "$out"
 
 # name layout seed dynamic width height
-sequences=(
+all_sequences=(
   "kitti_static kitti 9001 0 640 192"
   "kitti_dynamic kitti 9002 3 640 192"
+  "euroc_static euroc 9003 0 752 480"
+  "euroc_dynamic euroc 9004 3 752 480"
 )
+read -ra selected <<<"${SFVO_RESULTS_SEQUENCES:-kitti_static kitti_dynamic}"
+sequences=()
+for name in "${selected[@]}"; do
+  found=
+  for spec in "${all_sequences[@]}"; do [ "${spec%% *}" = "$name" ] && found=$spec; done
+  [ -n "$found" ] || { echo "evaluate.sh: SFVO_RESULTS_SEQUENCES: no sequence $name" >&2; exit 2; }
+  sequences+=("$found")
+done
 for spec in "${sequences[@]}"; do
   read -r name layout seed dynamic width height <<<"$spec"
   [ -d "$out/data/$name" ] && continue
+  gray=(); [ "$layout" = kitti ] && gray=(--no-gray)
   "$build/tools/sfvo_synth" --layout "$layout" --out "$out/data/$name" --frames "$frames" --seed "$seed" \
-    --dynamic "$dynamic" --width "$width" --height "$height" --no-gray >/dev/null
+    --dynamic "$dynamic" --width "$width" --height "$height" "${gray[@]}" >/dev/null
 done
 
-run() {  # run METHOD SEQUENCE ARGS...: one sfvo_infer run and its evaluation
-  local method=$1 name=$2; shift 2
+run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evaluation
+  local method=$1 name=$2 layout=$3; shift 3
+  # EuRoC's ground truth starts after its first image: TUM files pair the poses by timestamp.
+  local dataset=(--dataset kitti-color --sequence 00) format=kitti
+  [ "$layout" = euroc ] && dataset=(--dataset euroc --sequence SYNTH_01) && format=tum
   mkdir -p "$out/$method"
-  if ! "$build/infer/sfvo_infer" --dataset kitti-color --root "$out/data/$name" --sequence 00 --no-progress \
+  if ! "$build/infer/sfvo_infer" "${dataset[@]}" --root "$out/data/$name" --no-progress --format "$format" \
       --out "$out/$method/$name.txt" --save-ground-truth "$out/data/$name/groundtruth.txt" \
       --timing "$out/$method/$name-timing.csv" "$@" >"$out/$method/$name.log" 2>&1; then
     echo "evaluate.sh: $method on $name failed: $(tail -1 "$out/$method/$name.log")" >&2
     return 0
   fi
-  "$build/tools/sfvo_eval" --gt "$out/data/$name/groundtruth.txt" --est "$out/$method/$name.txt" --format kitti \
-    --json "$out/$method/$name.json" --plot "$out/$method/$name.png" >/dev/null
+  "$build/tools/sfvo_eval" --gt "$out/data/$name/groundtruth.txt" --est "$out/$method/$name.txt" --format "$format" \
+    --json "$out/$method/$name.json" --plot "$out/$method/$name.png" >/dev/null ||
+    echo "evaluate.sh: sfvo_eval of $method on $name failed" >&2
 }
 
 for spec in "${sequences[@]}"; do
-  read -r name _ <<<"$spec"
-  run classic "$name" --correspondence classic
-  run gt "$name" --correspondence gt
-  for entry in "$@"; do run "${entry%%=*}" "$name" --correspondence model --model "${entry#*=}"; done
+  read -r name layout _ <<<"$spec"
+  run classic "$name" "$layout" --correspondence classic
+  [ "$layout" = kitti ] && run gt "$name" "$layout" --correspondence gt
+  for entry in "$@"; do run "${entry%%=*}" "$name" "$layout" --correspondence model --model "${entry#*=}"; done
 done
 /usr/bin/python3 tools/results/results_table.py "$out"
