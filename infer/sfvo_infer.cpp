@@ -69,7 +69,9 @@ int main(int argc, char** argv) {
       ("sequence", "sequence, e.g. 00 or MH_02_easy", cxxopts::value<std::string>()->default_value(""))
       ("rig", "rig JSON (--dataset rig)", cxxopts::value<std::string>()->default_value(""))
       ("out", "trajectory file to write", cxxopts::value<std::string>())
-      ("format", "trajectory format: kitti or tum", cxxopts::value<std::string>()->default_value("kitti"))
+      ("format", "trajectory format: kitti, tum or auto (kitti for KITTI; tum, with the timestamps that pair "
+                 "poses with EuRoC's 200 Hz ground truth, for EuRoC and rigs)",
+       cxxopts::value<std::string>()->default_value("auto"))
       ("device", "cpu or cuda (the model's device)", cxxopts::value<std::string>()->default_value("cpu"))
       ("no-tf32", "cuda: strict float32 matrix products and convolutions (TensorFloat-32 is the default there)")
       ("cuda-graph", "cuda: replay the model's per-frame work from CUDA graphs (fixed input size)")
@@ -116,7 +118,10 @@ int main(int argc, char** argv) {
     }
     sfvo::pipeline::RunOptions run;
     run.trajectory_path = required(args, "out");
-    run.format = sfvo::eval::parse_trajectory_format(args["format"].as<std::string>(), "--format");
+    const std::string format = args["format"].as<std::string>();
+    const bool kitti_dataset = args["dataset"].as<std::string>().rfind("kitti", 0) == 0;
+    run.format = sfvo::eval::parse_trajectory_format(format == "auto" ? (kitti_dataset ? "kitti" : "tum") : format,
+                                                     "--format");
     run.max_frames = args["max-frames"].as<size_t>();
     run.timing_path = args["timing"].as<std::string>();
     run.covariance_path = args["covariance"].as<std::string>();
