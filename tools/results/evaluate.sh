@@ -6,8 +6,11 @@
 #   tools/results/evaluate.sh OUT_DIR [NAME=MODEL.pt ...] > table.md
 #
 # Rows: classic (SGBM + DIS), gt (the ground-truth oracle, where the sequence has dense ground
-# truth) and one per NAME=MODEL.pt (exported models: e.g. sfvo=, coupled=, untrained= from
-# `sfvo_export --untrained configs/synthetic.json`). Environment: SFVO_BUILD_DIR (build),
+# truth), still (every pose the first: the floor for small motions; RPE only, since the alignment
+# of one point is singular) and one per NAME=MODEL.pt (exported models: e.g. sfvo=, coupled=,
+# untrained= from `sfvo_export --untrained configs/synthetic.json`). SFVO_RESULTS_REUSE=1 keeps
+# the runs whose JSON is already in OUT_DIR (an interrupted evaluation, or rows added to a table).
+# Environment: SFVO_BUILD_DIR (build),
 # SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of the sequences below; default the two
 # KITTI-layout ones every earlier table used). The EuRoC-layout sequences are distorted, unrectified
 # gray images as in the real dataset, with no dense ground truth: no gt row there.
@@ -48,6 +51,7 @@ run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evalua
   local dataset=(--dataset kitti-color --sequence 00) format=kitti
   [ "$layout" = euroc ] && dataset=(--dataset euroc --sequence SYNTH_01) && format=tum
   mkdir -p "$out/$method"
+  [ "${SFVO_RESULTS_REUSE:-0}" = 1 ] && [ -f "$out/$method/$name.json" ] && return 0
   if ! "$build/infer/sfvo_infer" "${dataset[@]}" --root "$out/data/$name" --no-progress --format "$format" \
       --out "$out/$method/$name.txt" --save-ground-truth "$out/data/$name/groundtruth.txt" \
       --timing "$out/$method/$name-timing.csv" "$@" >"$out/$method/$name.log" 2>&1; then
@@ -59,9 +63,32 @@ run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evalua
     echo "evaluate.sh: sfvo_eval of $method on $name failed" >&2
 }
 
+still() {  # still SEQUENCE LAYOUT: identity poses at the ground truth's frames, RPE only
+  local name=$1 layout=$2 gt="$out/data/$1/groundtruth.txt"
+  local format=kitti; [ "$layout" = euroc ] && format=tum
+  [ -f "$gt" ] || { echo "evaluate.sh: still on $name: no $gt (the classic run writes it)" >&2; return 0; }
+  mkdir -p "$out/still"
+  /usr/bin/python3 - "$gt" "$format" "$out/still/$name.txt" <<'PY'
+import sys
+gt, fmt, out = sys.argv[1:]
+rows = [l.split() for l in open(gt) if l.strip() and not l.startswith("#")]
+with open(out, "w") as f:
+    for r in rows:
+        f.write(f"{r[0]} 0 0 0 0 0 0 1\n" if fmt == "tum" else "1 0 0 0 0 1 0 0 0 0 1 0\n")
+PY
+  "$build/tools/sfvo_eval" --gt "$gt" --est "$out/still/$name.txt" --format "$format" --align none \
+    --json "$out/still/$name.json" >/dev/null || { echo "evaluate.sh: sfvo_eval of still on $name failed" >&2; return 0; }
+  /usr/bin/python3 - "$out/still/$name.json" <<'PY'
+import json, sys
+metrics = json.load(open(sys.argv[1]))
+json.dump({k: v for k, v in metrics.items() if not k.startswith("ate_")}, open(sys.argv[1], "w"), indent=2)
+PY
+}
+
 for spec in "${sequences[@]}"; do
   read -r name layout _ <<<"$spec"
   run classic "$name" "$layout" --correspondence classic
+  still "$name" "$layout"
   [ "$layout" = kitti ] && run gt "$name" "$layout" --correspondence gt
   for entry in "$@"; do run "${entry%%=*}" "$name" "$layout" --correspondence model --model "${entry#*=}"; done
 done
