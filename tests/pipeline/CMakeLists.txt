@@ -1,5 +1,6 @@
 sfvo_add_test(test_pipeline
   SOURCES
+    ../dataset/synth_fixture.cpp
     sequence_fixture.cpp
     test_cuda_graph_network.cpp
     test_odometry.cpp

@@ -8,8 +8,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "sfvo/dataset/synthetic/synth_options.h"
 #include "sfvo/eval/trajectory_io.h"
+#include "tests/dataset/synth_fixture.h"
 #include "tests/pipeline/sequence_fixture.h"
 #include "tests/support.h"
 
@@ -215,16 +215,7 @@ TEST_CASE("sfvo_infer gt mode on a sequence without dense ground truth names the
 
 TEST_CASE("sfvo_infer on EuRoC writes TUM by default and pairs the ground truth by timestamp", "[pipeline][infer]") {
   // Rendered as the real recordings are: the motion capture starts after the first image.
-  dataset::synthetic::SynthOptions options;
-  options.layout = "euroc";
-  options.frames = 5;
-  options.width = 188;
-  options.height = 120;
-  options.seed = 5;
-  options.threads = 2;
-  options.out_dir = test::make_temp_dir("sfvo_infer_euroc");
-  dataset::synthetic::generate_sequence(options);
-  const std::string root = options.out_dir, sequence = " --dataset euroc --sequence SYNTH_01 --root " + root;
+  const std::string root = test::tiny_euroc().root, sequence = " --dataset euroc --sequence SYNTH_01 --root " + root;
 
   const auto r = run_infer("--correspondence classic" + sequence + " --out " + root + "/t.txt --save-ground-truth " +
                            root + "/gt.txt");
@@ -232,8 +223,8 @@ TEST_CASE("sfvo_infer on EuRoC writes TUM by default and pairs the ground truth 
   REQUIRE(r.exit_code == 0);
   const auto estimate = eval::read_trajectory(root + "/t.txt", eval::TrajectoryFormat::kTum);
   const auto truth = eval::read_trajectory(root + "/gt.txt", eval::TrajectoryFormat::kTum);
-  REQUIRE(estimate.size() == 5);
-  REQUIRE(truth.size() == 4);
+  REQUIRE(estimate.size() == 8);
+  REQUIRE(truth.size() == 7);
   for (size_t i = 0; i < truth.size(); ++i) CHECK(truth.timestamps_s[i] == estimate.timestamps_s[i + 1]);
 
   const auto kitti = run_infer("--correspondence classic" + sequence + " --format kitti --out " + root +
