@@ -37,6 +37,13 @@ class StderrCapture {
   int saved_ = -1;
 };
 
+/// How far a faithful float32 CPU implementation may be from the official UniMatch fixtures at 1/8
+/// resolution, in 1/8 pixels (matching and propagation). The fixtures' README finds outputs moving
+/// by 5e-3 px when an input is scaled by 1 + 1e-5, so the BLAS's summation order alone shows: on a
+/// 2-core AMD EPYC (AVX2, OpenBLAS 0.3.21) the flow was 9.4e-4 off after matching and 1.06e-3
+/// after propagation, under 1e-3 on earlier machines. A wrong layer is off by tenths of a pixel.
+constexpr double kUniMatchEighthTolerance = 2e-3;
+
 /// Largest absolute difference between two tensors of the same shape (as double).
 double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b);
 

@@ -140,8 +140,10 @@ TEST_CASE("a network set to the fused solve exports the traceable tensor path", 
   const auto expected = net->forward(c.inputs);  // the fused host solve
   const auto got = loaded.forward(c.stack).toTupleRef().elements();
   CHECK(got[2].toTensor().equal(expected.pose.valid));
+  // Two float32 solves of the same system in different orders of arithmetic: the translation was
+  // 1.2e-4 apart on a 2-core AMD EPYC (OpenBLAS), under 1e-4 on earlier machines.
   CHECK(relative_error(got[0].toTensor(), expected.pose.R_next_cur) <= 1e-4);
-  CHECK(relative_error(got[1].toTensor(), expected.pose.t_next_cur) <= 1e-4);
+  CHECK(relative_error(got[1].toTensor(), expected.pose.t_next_cur) <= 3e-4);
 }
 
 TEST_CASE("Python's torch.jit.load runs an exported model to the same poses", "[deploy][export][python]") {

@@ -113,11 +113,11 @@ TEST_CASE("official UniMatch checkpoints load into the network without their ups
   eighth.full_resolution = false;
   eighth.task = sfvo::unimatch::Task::kStereo;
   const auto stereo = net->stereo_model()->forward(fixture("stereo", "model_input0"), fixture("stereo", "model_input1"), eighth);
-  CHECK(sfvo::test::max_abs_diff(stereo.propagated, fixture("stereo", "propagated_1_8")) < 1e-3);
+  CHECK(sfvo::test::max_abs_diff(stereo.propagated, fixture("stereo", "propagated_1_8")) < sfvo::test::kUniMatchEighthTolerance);
   eighth.task = sfvo::unimatch::Task::kFlow;
   eighth.bidirectional = true;
   const auto flow = net->flow_model()->forward(fixture("flow", "image0"), fixture("flow", "image1"), eighth);
-  CHECK(sfvo::test::max_abs_diff(flow.propagated, fixture("flow", "propagated_1_8")) < 1e-3);
+  CHECK(sfvo::test::max_abs_diff(flow.propagated, fixture("flow", "propagated_1_8")) < sfvo::test::kUniMatchEighthTolerance);
 
   auto options = sfvo::model::SfvoNetworkOptions{};
   options.flow.num_transformer_layers = 2;

@@ -38,7 +38,7 @@ TEST_CASE("the matcher normalises stereo images before the model, as the officia
   const auto eighth = matcher.match(sfvo::unimatch::read_rgb_image(unimatch_fixture("stereo", "image0.png")),
                                     sfvo::unimatch::read_rgb_image(unimatch_fixture("stereo", "image1.png")), false, false);
   REQUIRE(eighth.outputs.size() == 1);
-  CHECK(sfvo::test::max_abs_diff(eighth.outputs[0], sfvo::read_npy(unimatch_fixture("stereo", "propagated_1_8.npy"))[0]) < 1e-3);
+  CHECK(sfvo::test::max_abs_diff(eighth.outputs[0], sfvo::read_npy(unimatch_fixture("stereo", "propagated_1_8.npy"))[0]) < sfvo::test::kUniMatchEighthTolerance);
 }
 
 TEST_CASE("inputs of a size that is not a multiple of 16 are padded and cropped back", "[model][matcher]") {

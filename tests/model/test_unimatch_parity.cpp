@@ -37,8 +37,8 @@ TEST_CASE("the flow model reproduces every stage of the official implementation"
   CHECK(sfvo::test::max_abs_diff(out.backbone_features, sfvo::read_npy(unimatch_fixture("flow", "backbone_features.npy"))) < 1e-3);
   CHECK(sfvo::test::max_abs_diff(out.feature0, sfvo::read_npy(unimatch_fixture("flow", "transformer_feature0.npy"))) < 1e-3);
   CHECK(sfvo::test::max_abs_diff(out.feature1, sfvo::read_npy(unimatch_fixture("flow", "transformer_feature1.npy"))) < 1e-3);
-  CHECK(sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(unimatch_fixture("flow", "matching_1_8.npy"))) < 1e-3);
-  CHECK(sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture("flow", "propagated_1_8.npy"))) < 1e-3);
+  CHECK(sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(unimatch_fixture("flow", "matching_1_8.npy"))) < sfvo::test::kUniMatchEighthTolerance);
+  CHECK(sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture("flow", "propagated_1_8.npy"))) < sfvo::test::kUniMatchEighthTolerance);
   CHECK(sfvo::test::max_abs_diff(out.full_res, sfvo::read_npy(unimatch_fixture("flow", "final_full_res.npy"))) < 1e-2);
 }
 
@@ -52,8 +52,8 @@ TEST_CASE("the stereo model reproduces every stage of the official implementatio
   CHECK(sfvo::test::max_abs_diff(out.backbone_features, sfvo::read_npy(unimatch_fixture("stereo", "backbone_features.npy"))) < 1e-3);
   CHECK(sfvo::test::max_abs_diff(out.feature0, sfvo::read_npy(unimatch_fixture("stereo", "transformer_feature0.npy"))) < 1e-3);
   CHECK(sfvo::test::max_abs_diff(out.feature1, sfvo::read_npy(unimatch_fixture("stereo", "transformer_feature1.npy"))) < 1e-3);
-  CHECK(sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(unimatch_fixture("stereo", "matching_1_8.npy"))) < 1e-3);
-  CHECK(sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture("stereo", "propagated_1_8.npy"))) < 1e-3);
+  CHECK(sfvo::test::max_abs_diff(out.matching, sfvo::read_npy(unimatch_fixture("stereo", "matching_1_8.npy"))) < sfvo::test::kUniMatchEighthTolerance);
+  CHECK(sfvo::test::max_abs_diff(out.propagated, sfvo::read_npy(unimatch_fixture("stereo", "propagated_1_8.npy"))) < sfvo::test::kUniMatchEighthTolerance);
   CHECK(sfvo::test::max_abs_diff(out.full_res.squeeze(1), sfvo::read_npy(unimatch_fixture("stereo", "final_full_res.npy"))) < 1e-2);
 }
 
