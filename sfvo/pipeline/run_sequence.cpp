@@ -88,14 +88,17 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
     if (error) throw_input_error(options.confidence_dir, "cannot create the folder: " + error.message());
   }
 
-  if (!options.ground_truth_path.empty() && options.format == eval::TrajectoryFormat::kKitti) {
-    // KITTI files have no timestamps: an evaluator pairs their poses by line, so a frame without
-    // ground truth (EuRoC's motion capture starts after its cameras) would shift every later pair.
+  if (!options.ground_truth_path.empty()) {
     std::vector<size_t> missing;
     for (size_t i = 0; i < frames; ++i) {
       if (!sequence.has_ground_truth(i)) missing.push_back(i);
     }
-    if (!missing.empty()) {
+    if (missing.size() == frames) {
+      throw_input_error(options.ground_truth_path, "expected ground truth to save, got none in " + sequence.name());
+    }
+    // KITTI files have no timestamps: an evaluator pairs their poses by line, so a frame without
+    // ground truth (EuRoC's motion capture starts after its cameras) would shift every later pair.
+    if (!missing.empty() && options.format == eval::TrajectoryFormat::kKitti) {
       throw_input_error(options.ground_truth_path,
                         "expected ground truth for every frame of " + sequence.name() +
                             " to write it in KITTI format (poses paired by line), got none for " +

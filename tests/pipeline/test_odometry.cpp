@@ -252,3 +252,20 @@ TEST_CASE("ground truth with a frame missing is refused in KITTI format and pair
   REQUIRE(gt.size() == 5);
   for (size_t i = 0; i < gt.size(); ++i) CHECK(gt.timestamps_s[i] == estimate.timestamps_s[i + 1]);
 }
+
+TEST_CASE("saving the ground truth of a sequence that has none is refused before the run", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const std::string root = test::make_temp_dir("sfvo_odometry_no_gt");
+  std::filesystem::copy(data.root, root, std::filesystem::copy_options::recursive);
+  std::filesystem::remove_all(root + "/poses");
+  const auto sequence = dataset::open_sequence("kitti-color", root, "00");
+  REQUIRE_FALSE(sequence->has_ground_truth(0));
+  RunOptions run;
+  run.trajectory_path = root + "/traj.txt";
+  run.ground_truth_path = root + "/gt.txt";
+  run.format = eval::TrajectoryFormat::kTum;
+  run.progress = false;
+  Odometry odometry(OdometryOptions{}, std::make_unique<GroundTruthCorrespondences>());
+  CHECK_THROWS_WITH(run_sequence(*sequence, odometry, run),
+                    Catch::Contains(root + "/gt.txt") && Catch::Contains("got none in"));
+}
