@@ -89,21 +89,22 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
   }
 
   if (!options.ground_truth_path.empty()) {
-    std::vector<size_t> missing;
+    size_t missing = 0, first_missing = 0;
     for (size_t i = 0; i < frames; ++i) {
-      if (!sequence.has_ground_truth(i)) missing.push_back(i);
+      if (sequence.has_ground_truth(i)) continue;
+      if (missing++ == 0) first_missing = i;
     }
-    if (missing.size() == frames) {
+    if (missing == frames) {
       throw_input_error(options.ground_truth_path, "expected ground truth to save, got none in " + sequence.name());
     }
     // KITTI files have no timestamps: an evaluator pairs their poses by line, so a frame without
     // ground truth (EuRoC's motion capture starts after its cameras) would shift every later pair.
-    if (!missing.empty() && options.format == eval::TrajectoryFormat::kKitti) {
+    if (missing > 0 && options.format == eval::TrajectoryFormat::kKitti) {
       throw_input_error(options.ground_truth_path,
                         "expected ground truth for every frame of " + sequence.name() +
                             " to write it in KITTI format (poses paired by line), got none for " +
-                            std::to_string(missing.size()) + " of " + std::to_string(frames) + " frames (first: " +
-                            std::to_string(missing.front()) + "); use --format tum, whose timestamps pair them");
+                            std::to_string(missing) + " of " + std::to_string(frames) + " frames (first: " +
+                            std::to_string(first_missing) + "); use --format tum, whose timestamps pair them");
     }
   }
   const bool has_gt = sequence.has_ground_truth(0);

@@ -45,11 +45,14 @@ for spec in "${sequences[@]}"; do
     --dynamic "$dynamic" --width "$width" --height "$height" "${gray[@]}" >/dev/null
 done
 
+# EuRoC's ground truth starts after its first image: TUM files pair the poses by timestamp.
+trajectory_format() { if [ "$1" = euroc ]; then echo tum; else echo kitti; fi; }
+
 run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evaluation
   local method=$1 name=$2 layout=$3; shift 3
-  # EuRoC's ground truth starts after its first image: TUM files pair the poses by timestamp.
-  local dataset=(--dataset kitti-color --sequence 00) format=kitti
-  [ "$layout" = euroc ] && dataset=(--dataset euroc --sequence SYNTH_01) && format=tum
+  local dataset=(--dataset kitti-color --sequence 00) format
+  format=$(trajectory_format "$layout")
+  [ "$layout" = euroc ] && dataset=(--dataset euroc --sequence SYNTH_01)
   mkdir -p "$out/$method"
   [ "${SFVO_RESULTS_REUSE:-0}" = 1 ] && [ -f "$out/$method/$name.json" ] && return 0
   if ! "$build/infer/sfvo_infer" "${dataset[@]}" --root "$out/data/$name" --no-progress --format "$format" \
@@ -64,8 +67,8 @@ run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evalua
 }
 
 still() {  # still SEQUENCE LAYOUT: identity poses at the ground truth's frames, RPE only
-  local name=$1 layout=$2 gt="$out/data/$1/groundtruth.txt"
-  local format=kitti; [ "$layout" = euroc ] && format=tum
+  local name=$1 layout=$2 gt="$out/data/$1/groundtruth.txt" format
+  format=$(trajectory_format "$layout")
   [ -f "$gt" ] || { echo "evaluate.sh: still on $name: no $gt (the classic run writes it)" >&2; return 0; }
   mkdir -p "$out/still"
   /usr/bin/python3 - "$gt" "$format" "$out/still/$name.txt" <<'PY'
