@@ -100,7 +100,7 @@ void apply_override(Json& resolved, const std::string& assignment) {
   } else {
     try {
       value = Json::parse(text);
-    } catch (const Json::parse_error&) {
+    } catch (const Json::exception&) {  // parse_error, or out_of_range for a number beyond double
       throw_input_error(where, key + ": expected " + std::string(node->type_name()) + ", got \"" + text + "\"");
     }
     const bool same = (node->is_number_integer() && value.is_number_integer()) ||
@@ -133,6 +133,9 @@ ExperimentConfig load_experiment_config(const std::string& path, const std::vect
     const size_t colon = what.rfind(": ");
     throw InputError(located(path, line_of_offset(text, error.byte), "invalid JSON: " +
                                                                          (colon == std::string::npos ? what : what.substr(colon + 2))));
+  } catch (const Json::exception& error) {
+    // nlohmann reports a number beyond double's range (1e999) as out_of_range, without a position.
+    throw InputError(located(path, 0, std::string("invalid JSON: ") + error.what()));
   }
   ExperimentConfig config = parse_experiment_config(document, path);
   if (!overrides.empty()) {

@@ -20,6 +20,8 @@ namespace fs = std::filesystem;
 long line_of(const YAML::Node& node) { return node.Mark().line >= 0 ? node.Mark().line + 1 : 0; }
 
 YAML::Node require(const YAML::Node& parent, const std::string& key, const std::string& path) {
+  // yaml-cpp throws on a key lookup in a scalar or a list.
+  if (!parent.IsMap()) throw_input_error(path, line_of(parent), "a map with a key '" + key + "'", "a scalar or list");
   const YAML::Node node = parent[key];
   if (!node) throw_input_error(path, line_of(parent), "a key '" + key + "'", "none");
   return node;
@@ -51,24 +53,8 @@ std::string text(const YAML::Node& parent, const std::string& key, const std::st
   return node.Scalar();
 }
 
-}  // namespace
-
-EurocCameraInfo read_euroc_sensor_yaml(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw_input_error(path, "sensor.yaml not found");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  std::string content = buffer.str();
-  // The real files start with OpenCV's "%YAML:1.0", which is no YAML directive; comment it out so
-  // that line numbers stay those of the file.
-  if (content.rfind("%YAML:", 0) == 0) content.insert(0, "#");
-  YAML::Node root;
-  try {
-    root = YAML::Load(content);
-  } catch (const YAML::ParserException& e) {
-    throw_input_error(path, e.mark.line + 1, "valid YAML", e.msg);
-  }
-  if (!root.IsMap()) throw_input_error(path, 0, "a YAML map", "another document");
+// The camera of a parsed sensor.yaml, checked key by key.
+EurocCameraInfo camera_info(const YAML::Node& root, const std::string& path) {
   EurocCameraInfo info;
   const YAML::Node T_BS = require(root, "T_BS", path);
   const auto rows = numbers(T_BS, "data", 16, path);
@@ -117,6 +103,32 @@ EurocCameraInfo read_euroc_sensor_yaml(const std::string& path) {
     }
   }
   return info;
+}
+
+}  // namespace
+
+EurocCameraInfo read_euroc_sensor_yaml(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw_input_error(path, "sensor.yaml not found");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string content = buffer.str();
+  // The real files start with OpenCV's "%YAML:1.0", which is no YAML directive; comment it out so
+  // that line numbers stay those of the file.
+  if (content.rfind("%YAML:", 0) == 0) content.insert(0, "#");
+  YAML::Node root;
+  try {
+    root = YAML::Load(content);
+  } catch (const YAML::Exception& e) {
+    throw_input_error(path, e.mark.line >= 0 ? e.mark.line + 1 : 0, "valid YAML", e.msg);
+  }
+  if (!root.IsMap()) throw_input_error(path, 0, "a YAML map", "another document");
+  try {
+    return camera_info(root, path);
+  } catch (const YAML::Exception& e) {
+    // What the checks in camera_info do not foresee (found by fuzz/fuzz_text_inputs.cpp) still names the file.
+    throw_input_error(path, e.mark.line >= 0 ? e.mark.line + 1 : 0, "a sensor.yaml of the EuRoC layout", e.msg);
+  }
 }
 
 std::vector<EurocImage> read_euroc_image_list(const std::string& path) {

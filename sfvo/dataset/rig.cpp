@@ -116,7 +116,7 @@ RigSequence::RigSequence(const std::string& rig_path, const std::string& root, c
   json doc;
   try {
     doc = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number beyond double
     throw_input_error(rig_path, 0, "valid JSON", e.what());
   }
   const JsonReader r{rig_path};

@@ -76,6 +76,14 @@ TEST_CASE("a JSON syntax error names the file and the line", "[config][experimen
   CHECK_THROWS_WITH(load_experiment_config(path), StartsWith(path + ":3: invalid JSON"));
 }
 
+TEST_CASE("a number beyond double's range names the file or the override", "[config][experiment]") {
+  // nlohmann reports it as out_of_range, not parse_error (found by fuzz/fuzz_text_inputs.cpp).
+  const std::string path = write_config("{\n  \"training\": {\"lr\": 1e999}\n}\n");
+  CHECK_THROWS_WITH(load_experiment_config(path), StartsWith(path + ": invalid JSON") && Contains("number overflow"));
+  CHECK_THROWS_WITH(load_experiment_config(write_config("{}"), {"training.lr=1e999"}),
+                    Equals("--set training.lr=1e999: training.lr: expected number, got \"1e999\""));
+}
+
 TEST_CASE("a --set override takes the type of the key it replaces", "[config][experiment][override]") {
   const std::string path = write_config(R"({"training": {"epochs": 3}})");
   const ExperimentConfig config = load_experiment_config(

@@ -9,6 +9,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 using namespace sfvo::dataset;
 namespace fs = std::filesystem;
@@ -91,6 +93,28 @@ TEST_CASE("EuRoC bad input names the file and line", "[dataset][euroc][bad-input
   CHECK_THROWS_WITH(read_euroc_image_list(dir + "/data.csv"),
                     Catch::Contains("data.csv:3: expected an existing image") && Catch::Contains("1403636579813555584.png"));
   CHECK_THROWS_WITH(EurocSequence(dir, "MH_01_easy"), Catch::Contains("MH_01_easy/mav0") && Catch::Contains("not found"));
+}
+
+TEST_CASE("EuRoC sensor.yaml of another shape names the file instead of escaping yaml-cpp", "[dataset][euroc][bad-input]") {
+  // Both were found by fuzz/fuzz_text_inputs.cpp: yaml-cpp threw past the reader.
+  std::ifstream real(kEurocData + "/sensor_cam0.yaml");
+  const std::string text((std::istreambuf_iterator<char>(real)), std::istreambuf_iterator<char>());
+  const std::string dir = sfvo::test::make_temp_dir("euroc_yaml_shape");
+  auto with = [&](const std::string& from, const std::string& to) {
+    const size_t at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    const std::string path = dir + "/sensor.yaml";
+    std::ofstream(path) << text.substr(0, at) + to + text.substr(at + from.size());
+    return path;
+  };
+  // T_BS a number: a key lookup in a scalar.
+  const std::string scalar = with("T_BS:\n  cols: 4\n  rows: 4\n  data:", "T_BS: 5\nT_BS_data:");
+  CHECK_THROWS_WITH(read_euroc_sensor_yaml(scalar),
+                    Catch::Contains("sensor.yaml:7: expected a map with a key 'data', got a scalar or list"));
+  // rows a list: a conversion yaml-cpp refuses, reported with its line.
+  const std::string list = with("rows: 4", "rows: [4]");
+  CHECK_THROWS_WITH(read_euroc_sensor_yaml(list),
+                    Catch::Contains("sensor.yaml:9: expected a sensor.yaml of the EuRoC layout, got bad conversion"));
 }
 
 TEST_CASE("EuRoC ground truth equals the camera trajectory the generator used", "[dataset][euroc][synthetic]") {

@@ -135,6 +135,11 @@ TEST_CASE("rig bad input names the file and the key or line", "[dataset][rig][ba
     write_json(dir + "/rig.json", j);
     CHECK_THROWS_WITH(RigSequence(dir + "/rig.json"), Catch::Contains("rig.json") && Catch::Contains("baseline_m"));
   }
+  SECTION("a number beyond double's range") {
+    std::ofstream(dir + "/rig.json") << "{\"width\": 1e999}";
+    CHECK_THROWS_WITH(RigSequence(dir + "/rig.json"), Catch::Contains("rig.json") && Catch::Contains("valid JSON") &&
+                                                          Catch::Contains("number overflow"));
+  }
   SECTION("an unknown dataset kind") {
     CHECK_THROWS_WITH(open_sequence("tum", dir, "00"), Catch::Contains("expected one of kitti"));
   }
