@@ -3,6 +3,7 @@ sfvo_add_test(test_experiment
     test_train_experiment.cpp
     test_odometry_validator.cpp
     test_eighth_targets.cpp
+    test_confidence_study.cpp
     ../dataset/synth_fixture.cpp
     ../model/sfvo_test_scene.cpp
   DEPS sfvo::experiment sfvo::config sfvo::dataset sfvo::model nlohmann_json::nlohmann_json)
