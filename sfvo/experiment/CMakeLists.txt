@@ -7,5 +7,6 @@ sfvo_add_library(sfvo_experiment
     checkpoint_on_sequence.cpp
     reduced_ground_truth.cpp
     confidence_study.cpp
+    convergence_study.cpp
   DEPS sfvo::deploy sfvo::config sfvo::training sfvo::pipeline sfvo::model sfvo::dataset sfvo::eval sfvo::core)
 add_library(sfvo::experiment ALIAS sfvo_experiment)

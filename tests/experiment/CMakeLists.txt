@@ -4,6 +4,7 @@ sfvo_add_test(test_experiment
     test_odometry_validator.cpp
     test_eighth_targets.cpp
     test_confidence_study.cpp
+    test_convergence_study.cpp
     ../dataset/synth_fixture.cpp
     ../model/sfvo_test_scene.cpp
   DEPS sfvo::experiment sfvo::config sfvo::dataset sfvo::model nlohmann_json::nlohmann_json)
@@ -14,3 +15,4 @@ if(TARGET sfvo_train AND TARGET sfvo_synth AND TARGET sfvo_export AND TARGET sfv
   set_tests_properties(sfvo_train_cli PROPERTIES
     ENVIRONMENT "SFVO_LAUNCHER=${PROJECT_SOURCE_DIR}/tools/launch_distributed.sh")
 endif()
+target_compile_definitions(test_experiment PRIVATE SFVO_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/sfvo_synthetic_small.pt")
