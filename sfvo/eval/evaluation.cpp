@@ -4,7 +4,41 @@
 #include "sfvo/eval/rpe.h"
 #include "sfvo/eval/trajectory_io.h"
 
+#include <cmath>
+#include <sstream>
+
+#include "sfvo/core/error.h"
+
 namespace sfvo::eval {
+namespace {
+
+bool finite(const ErrorStatistics& s) {
+  for (double v : {s.rmse, s.mean, s.median, s.std, s.min, s.max}) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+double largest_position_m(const Trajectory& trajectory) {
+  double largest = 0;
+  for (const auto& T : trajectory.T_w_c) largest = std::max(largest, T.translation().cwiseAbs().maxCoeff());
+  return largest;
+}
+
+// Finite poses can still overflow the figures: a position of 1e200 m squares to inf (found by
+// fuzz/fuzz_evaluation.cpp). Such a result is refused rather than printed as inf or NaN.
+void require_finite_figures(const EvaluationResult& result, const std::string& gt_path, const std::string& est_path) {
+  const bool kitti_finite =
+      !result.kitti || (std::isfinite(result.kitti->t_err_percent) && std::isfinite(result.kitti->r_err_deg_per_100m));
+  if (finite(result.ate_m) && finite(result.rpe_translation_m) && finite(result.rpe_rotation_deg) && kitti_finite) return;
+  std::ostringstream message;
+  message << gt_path << " and " << est_path << ": expected finite errors, got inf or NaN (largest position coordinate "
+          << largest_position_m(result.gt) << " m in the ground truth, " << largest_position_m(result.est_aligned)
+          << " m in the aligned estimate)";
+  throw InputError(message.str());
+}
+
+}  // namespace
 
 EvaluationResult evaluate_trajectories(const Trajectory& gt, const std::string& gt_path, const Trajectory& est,
                                        const std::string& est_path, const EvaluationOptions& options) {
@@ -24,6 +58,7 @@ EvaluationResult evaluate_trajectories(const Trajectory& gt, const std::string& 
   result.rpe_translation_m = compute_statistics(rpe.translation_m);
   result.rpe_rotation_deg = compute_statistics(rpe.rotation_deg);
   result.kitti = kitti_odometry_errors(result.gt, result.est_aligned, options.kitti);
+  require_finite_figures(result, gt_path, est_path);
   return result;
 }
 

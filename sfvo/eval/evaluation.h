@@ -40,7 +40,8 @@ struct EvaluationResult {
 /// odometry metric. RPE and the KITTI metric are taken on the aligned estimate: for se3/none that
 /// is the raw estimate's relative motion; for sim3 it is the scale-corrected one (as evo does
 /// with --align --correct_scale).
-/// Throws InputError (naming the paths) for unassociable inputs or a degenerate alignment.
+/// Throws InputError (naming the paths) for unassociable inputs, a degenerate alignment, or figures
+/// that would come out inf or NaN (finite positions too large to square, such as 1e200 m).
 EvaluationResult evaluate_trajectories(const Trajectory& gt, const std::string& gt_path, const Trajectory& est,
                                        const std::string& est_path, const EvaluationOptions& options = {});
 

@@ -1,5 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <fstream>
+#include <string>
+
 #include "sfvo/eval/evaluation.h"
 #include "tests/support.h"
 
@@ -63,4 +66,29 @@ TEST_CASE("the KITTI metric is independent of the SE(3) alignment", "[eval][fixt
   CHECK(raw.kitti->t_err_percent == Approx(aligned.kitti->t_err_percent).epsilon(1e-9));
   CHECK(raw.kitti->r_err_deg_per_100m == Approx(aligned.kitti->r_err_deg_per_100m).epsilon(1e-9));
   CHECK(raw.ate_m.rmse > aligned.ate_m.rmse);
+}
+
+TEST_CASE("a finite position too large to square is refused instead of giving inf figures", "[eval][bad-input]") {
+  // Found by fuzz/fuzz_evaluation.cpp: one ground-truth z of 9.44e200 m (a mistyped exponent) made
+  // every ATE figure inf and its std NaN, printed by sfvo_eval with exit code 0.
+  std::ifstream in(sfvo::test::shared_path("fixtures/trajectories/KITTI_00_gt.txt"));
+  std::string line, text;
+  for (int i = 0; i < 30 && std::getline(in, line); ++i) text += (i == 17 ? line.substr(0, line.rfind(' ')) + " 9.44e200" : line) + "\n";
+  const std::string dir = sfvo::test::make_temp_dir("eval_overflow");
+  std::ofstream(dir + "/gt.txt") << text;
+  std::ofstream(dir + "/est.txt") << text.substr(0, text.find("9.44e200")) << "9.44\n"
+                                  << text.substr(text.find("9.44e200") + std::string("9.44e200\n").size());
+  for (const Alignment alignment : {Alignment::kSe3, Alignment::kSim3, Alignment::kNone}) {
+    sfvo::eval::EvaluationOptions options;
+    options.alignment = alignment;
+    CHECK_THROWS_WITH(sfvo::eval::evaluate_files(dir + "/gt.txt", TrajectoryFormat::kKitti, dir + "/est.txt",
+                                                 TrajectoryFormat::kKitti, options),
+                      Catch::Contains("gt.txt and ") && Catch::Contains("est.txt: expected finite errors") &&
+                          Catch::Contains("9.44e+200 m in the ground truth"));
+  }
+  // The same files with the coordinate left as it was evaluate.
+  std::ofstream(dir + "/gt.txt") << text.substr(0, text.find("9.44e200")) << "9.44\n"
+                                 << text.substr(text.find("9.44e200") + std::string("9.44e200\n").size());
+  CHECK(sfvo::eval::evaluate_files(dir + "/gt.txt", TrajectoryFormat::kKitti, dir + "/est.txt", TrajectoryFormat::kKitti)
+            .ate_m.rmse < 1e-9);
 }
