@@ -192,6 +192,11 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
       if (options.flush_every > 0 && results.size() % options.flush_every == 0) flush();
       progress.update(i, clock.elapsed_s());
     }
+  } catch (const InputError& e) {
+    // The poses so far are kept; say where, since the run stops with this line.
+    flush();
+    throw InputError(std::string(e.what()) + " (the " + std::to_string(estimate.size()) + " poses before it are in " +
+                     options.trajectory_path + ")");
   } catch (...) {
     flush();
     throw;

@@ -144,6 +144,7 @@ TEST_CASE("sfvo_infer leaves a complete trajectory of the frames before an unrea
   INFO(r.output);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("image_2/000004.png"));
+  CHECK_THAT(r.output, Catch::Contains("(the 4 poses before it are in " + root + "/t.txt)"));
   const auto written = eval::read_trajectory(root + "/t.txt", eval::TrajectoryFormat::kKitti);
   CHECK(written.size() == 4);  // frames 0..3
 }
