@@ -5,7 +5,7 @@
 #
 #   tools/fuzz.sh [seconds per target, default 120] [target ...]
 #
-# Targets: fuzz_text_inputs fuzz_npy fuzz_zip_checksums fuzz_checkpoint_pickle
+# Targets: fuzz_text_inputs fuzz_evaluation fuzz_npy fuzz_zip_checksums fuzz_checkpoint_pickle
 # fuzz_checkpoint_archive (all by default). docs/fuzzing.md says what each covers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,7 +13,7 @@ root=$PWD
 seconds=${1:-120}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(fuzz_text_inputs fuzz_npy fuzz_zip_checksums fuzz_checkpoint_pickle fuzz_checkpoint_archive)
+[ ${#targets[@]} -gt 0 ] || targets=(fuzz_text_inputs fuzz_evaluation fuzz_npy fuzz_zip_checksums fuzz_checkpoint_pickle fuzz_checkpoint_archive)
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang++ (apt-get install clang)" >&2; exit 2; }
 
 BUILD_DIR=$(realpath -m "${SFVO_FUZZ_BUILD_DIR:-build-fuzz}")
@@ -27,6 +27,7 @@ found=0
 for target in "${targets[@]}"; do
   case $target in
     fuzz_text_inputs) seeds=fuzz/corpus_text; extra=(-max_len=4096) ;;
+    fuzz_evaluation) seeds=fuzz/corpus_evaluation; extra=(-max_len=16384) ;;
     fuzz_npy) seeds=fuzz/corpus_npy; extra=(-max_len=1024) ;;
     fuzz_zip_checksums) seeds=fuzz/corpus_archive; extra=(-max_len=2048 -dict=$root/fuzz/zip.dict) ;;
     fuzz_checkpoint_pickle) seeds=fuzz/corpus; extra=(-max_len=4096 -dict=$root/fuzz/pickle.dict) ;;
