@@ -29,7 +29,7 @@ target_link_options(fuzz_checkpoint_archive PRIVATE -fsanitize=fuzzer,address)
 # The readers of user files live in whole libraries; those libraries are instrumented in this build
 # tree (it is configured for the fuzzers only), the model and LibTorch are not. They compile
 # without the shared precompiled header, which clang refuses under other sanitizer flags.
-foreach(parsers sfvo_core sfvo_dataset sfvo_evaluation sfvo_config)
+foreach(parsers sfvo_core sfvo_dataset sfvo_evaluation sfvo_config sfvo_training)
   target_compile_options(${parsers} PRIVATE -fsanitize=fuzzer-no-link,address -g)
   set_target_properties(${parsers} PROPERTIES DISABLE_PRECOMPILE_HEADERS ON)
 endforeach()
@@ -40,5 +40,5 @@ foreach(target fuzz_npy fuzz_zip_checksums fuzz_text_inputs fuzz_evaluation)
 endforeach()
 target_link_libraries(fuzz_npy PRIVATE sfvo::core)
 target_link_libraries(fuzz_zip_checksums PRIVATE sfvo::core)
-target_link_libraries(fuzz_text_inputs PRIVATE sfvo::config sfvo::dataset sfvo::eval)
+target_link_libraries(fuzz_text_inputs PRIVATE sfvo::config sfvo::dataset sfvo::eval sfvo::training)
 target_link_libraries(fuzz_evaluation PRIVATE sfvo::eval)

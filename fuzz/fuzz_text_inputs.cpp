@@ -1,7 +1,8 @@
 // libFuzzer target for the readers of the text files a user hands over: trajectories (KITTI, TUM,
 // EuRoC), KITTI calib.txt / poses / times.txt, EuRoC sensor.yaml / data.csv / ground truth, a rig
-// JSON file, PFM depth, the experiment config and a --set override. The first byte picks the reader; the rest is the
-// file. Any input must parse or raise sfvo::InputError; anything else is a bug.
+// JSON file, PFM depth, the experiment config, a --set override and the training log of a resumed
+// run. The first byte picks the reader; the rest is the file. Any input must parse or raise
+// sfvo::InputError; anything else is a bug.
 #include <unistd.h>
 
 #include <cstddef>
@@ -18,6 +19,7 @@
 #include "sfvo/dataset/kitti.h"
 #include "sfvo/dataset/rig.h"
 #include "sfvo/eval/trajectory_io.h"
+#include "sfvo/training/training_log.h"
 
 namespace {
 
@@ -44,7 +46,7 @@ std::string write_input(const std::string& name, const uint8_t* data, size_t siz
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
-  const int reader = data[0] % 14;
+  const int reader = data[0] % 15;
   ++data;
   --size;
   using sfvo::eval::TrajectoryFormat;
@@ -67,6 +69,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         auto resolved = sfvo::config::to_json(sfvo::config::ExperimentConfig{});
         sfvo::config::apply_override(resolved, std::string(reinterpret_cast<const char*>(data), size));
         sfvo::config::validate(sfvo::config::parse_experiment_config(resolved, "--set"), "--set");
+        break;
+      }
+      case 14: {  // a resumed run's train_log.jsonl, whose kept lines are parsed back
+        const auto path = write_input("train_log.jsonl", data, size);
+        sfvo::training::TrainingLog(path, 1 << 20);
         break;
       }
     }
