@@ -41,8 +41,13 @@ nlohmann::json to_json(const EvaluationResult& result) {
   json["ate_max"] = value_or_null(ate, result.ate_m.max);
   json["rpe_trans_rmse"] = value_or_null(rpe, result.rpe_translation_m.rmse);
   json["rpe_trans_mean"] = value_or_null(rpe, result.rpe_translation_m.mean);
+  // The median and max say whether an rmse comes from one bad frame or from all of them.
+  json["rpe_trans_median"] = value_or_null(rpe, result.rpe_translation_m.median);
+  json["rpe_trans_max"] = value_or_null(rpe, result.rpe_translation_m.max);
   json["rpe_rot_deg_rmse"] = value_or_null(rpe, result.rpe_rotation_deg.rmse);
   json["rpe_rot_deg_mean"] = value_or_null(rpe, result.rpe_rotation_deg.mean);
+  json["rpe_rot_deg_median"] = value_or_null(rpe, result.rpe_rotation_deg.median);
+  json["rpe_rot_deg_max"] = value_or_null(rpe, result.rpe_rotation_deg.max);
   json["kitti_t_err_percent"] = value_or_null(kitti, kitti ? result.kitti->t_err_percent : 0.0);
   json["kitti_r_err_deg_per_100m"] = value_or_null(kitti, kitti ? result.kitti->r_err_deg_per_100m : 0.0);
   json["matched_poses"] = result.matched_poses;
@@ -63,9 +68,11 @@ std::string format_report(const EvaluationResult& result) {
   if (result.rpe_translation_m.count > 0) {
     out << "RPE (" << result.rpe_translation_m.count << " consecutive pairs)\n"
         << "  translation [m]  rmse " << fixed(result.rpe_translation_m.rmse, 6) << "  mean "
-        << fixed(result.rpe_translation_m.mean, 6) << "\n"
+        << fixed(result.rpe_translation_m.mean, 6) << "  median " << fixed(result.rpe_translation_m.median, 6)
+        << "  max " << fixed(result.rpe_translation_m.max, 6) << "\n"
         << "  rotation [deg]   rmse " << fixed(result.rpe_rotation_deg.rmse, 6) << "  mean "
-        << fixed(result.rpe_rotation_deg.mean, 6) << "\n";
+        << fixed(result.rpe_rotation_deg.mean, 6) << "  median " << fixed(result.rpe_rotation_deg.median, 6)
+        << "  max " << fixed(result.rpe_rotation_deg.max, 6) << "\n";
   } else {
     out << "RPE: n/a (fewer than two matched poses)\n";
   }

@@ -42,7 +42,8 @@ TEST_CASE("the JSON report has exactly the documented keys and null for undefine
   std::set<std::string> keys;
   for (const auto& item : json.items()) keys.insert(item.key());
   CHECK(keys == std::set<std::string>{"ate_rmse", "ate_mean", "ate_median", "ate_std", "ate_min", "ate_max",
-                                      "rpe_trans_rmse", "rpe_trans_mean", "rpe_rot_deg_rmse", "rpe_rot_deg_mean",
+                                      "rpe_trans_rmse", "rpe_trans_mean", "rpe_trans_median", "rpe_trans_max",
+                                      "rpe_rot_deg_rmse", "rpe_rot_deg_mean", "rpe_rot_deg_median", "rpe_rot_deg_max",
                                       "kitti_t_err_percent", "kitti_r_err_deg_per_100m", "matched_poses",
                                       "alignment"});
   CHECK(json["kitti_t_err_percent"].is_null());
@@ -57,6 +58,26 @@ TEST_CASE("the JSON report has exactly the documented keys and null for undefine
   const std::string report = sfvo::eval::format_report(result);
   CHECK(report.find("SE(3) Umeyama") != std::string::npos);
   CHECK(report.find("KITTI odometry: n/a") != std::string::npos);
+}
+
+TEST_CASE("the JSON report's RPE median and max tell one bad frame from a uniform error", "[eval][report]") {
+  // Five poses 1 m apart along x; the estimate's last one is 0.5 m too far: the consecutive errors
+  // are 0, 0, 0, 0.5 m, so median 0, mean 0.125, max 0.5.
+  Trajectory gt, est;
+  for (int i = 0; i < 5; ++i) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(i, 0, 0);
+    gt.T_w_c.push_back(T);
+    if (i == 4) T.translation().x() += 0.5;
+    est.T_w_c.push_back(T);
+  }
+  sfvo::eval::EvaluationOptions options;
+  options.alignment = sfvo::eval::Alignment::kNone;
+  const auto json = sfvo::eval::to_json(sfvo::eval::evaluate_trajectories(gt, "gt", est, "est", options));
+  CHECK(json["rpe_trans_median"].get<double>() == Approx(0.0).margin(1e-12));
+  CHECK(json["rpe_trans_mean"].get<double>() == Approx(0.125).epsilon(1e-12));
+  CHECK(json["rpe_trans_max"].get<double>() == Approx(0.5).epsilon(1e-12));
+  CHECK(json["rpe_rot_deg_max"].get<double>() == Approx(0.0).margin(1e-9));
 }
 
 TEST_CASE("the evaluation plot is a readable PNG with both trajectories drawn", "[eval][plot]") {
