@@ -9,10 +9,13 @@
 # truth), still (every pose the first: the floor for small motions; RPE only, since the alignment
 # of one point is singular) and one per NAME=MODEL.pt (exported models: e.g. sfvo=, coupled=,
 # untrained= from `sfvo_export --untrained configs/synthetic.json`). SFVO_RESULTS_REUSE=1 keeps
-# the runs whose JSON is already in OUT_DIR (an interrupted evaluation, or rows added to a table).
-# Environment: SFVO_BUILD_DIR (build),
-# SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of the sequences below; default the two
-# KITTI-layout ones every earlier table used). The EuRoC-layout sequences are distorted, unrectified
+# the runs whose JSON is already in OUT_DIR and evaluates their trajectories again (an interrupted
+# evaluation, rows added to a table, or a newer sfvo_eval).
+# Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of
+# the sequences below; default the two KITTI-layout ones every earlier table used),
+# SFVO_RESULTS_TEXTURES (the held-out texture folder; default opencv-doc's images that show no
+# training texture's scene, see heldout_textures; before session 19 the held-out sequences drew
+# from the training photographs too). The EuRoC-layout sequences are distorted, unrectified
 # gray images as in the real dataset, with no dense ground truth: no gt row there.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -37,12 +40,44 @@ for name in "${selected[@]}"; do
   [ -n "$found" ] || { echo "evaluate.sh: SFVO_RESULTS_SEQUENCES: no sequence $name" >&2; exit 2; }
   sequences+=("$found")
 done
+# Held-out textures: photographs no training set draws from. Training sets are rendered from
+# ../shared/textures (tools/render_training_data.sh), and 12 of those files are also among
+# opencv-doc's sample images, byte for byte, with other views of the same scenes beside them
+# (graf1 and graf3, aero1 and aero3, leuvenA and leuvenB). The held-out folder links opencv-doc's
+# images whose bytes and whose scene (the name without its trailing view number or letter) match
+# no training texture. SFVO_RESULTS_TEXTURES names another folder instead.
+texture_scene() { local stem; stem=$(basename "${1%.*}"); stem=${stem%%[0-9]*}; echo "${stem%[A-Z]}"; }
+heldout_textures() {
+  if [ -n "${SFVO_RESULTS_TEXTURES:-}" ]; then realpath "$SFVO_RESULTS_TEXTURES"; return; fi
+  local source=/usr/share/doc/opencv-doc/examples/data training=${SFVO_TRAINING_TEXTURES:-../shared/textures}
+  local dir=$out/heldout_textures file used scenes
+  [ -d "$source" ] || { echo "evaluate.sh: no $source (apt-get install opencv-doc) for the held-out textures" >&2; exit 2; }
+  used=$(md5sum "$training"/* 2>/dev/null | cut -d' ' -f1)
+  scenes=$(for file in "$training"/*; do texture_scene "$file"; done)
+  mkdir -p "$dir"
+  for file in "$source"/*.jpg "$source"/*.png; do
+    [ -f "$file" ] || continue
+    grep -qx "$(md5sum <"$file" | cut -d' ' -f1)" <<<"$used" && continue
+    grep -qxF "$(texture_scene "$file")" <<<"$scenes" && continue
+    ln -sfn "$file" "$dir/$(basename "$file")"
+  done
+  realpath "$dir"
+}
+textures=$(heldout_textures)
+
 for spec in "${sequences[@]}"; do
   read -r name layout seed dynamic width height <<<"$spec"
-  [ -d "$out/data/$name" ] && continue
+  stamp="$out/data/$name/textures.txt"
+  if [ -d "$out/data/$name" ]; then
+    # A sequence rendered from other textures (or before the held-out folder existed) is not reused.
+    [ "$(cat "$stamp" 2>/dev/null)" = "$textures" ] && continue
+    echo "evaluate.sh: $out/data/$name was rendered from other textures than $textures; remove it" >&2
+    exit 2
+  fi
   gray=(); [ "$layout" = kitti ] && gray=(--no-gray)
   "$build/tools/sfvo_synth" --layout "$layout" --out "$out/data/$name" --frames "$frames" --seed "$seed" \
-    --dynamic "$dynamic" --width "$width" --height "$height" "${gray[@]}" >/dev/null
+    --dynamic "$dynamic" --width "$width" --height "$height" --textures "$textures" "${gray[@]}" >/dev/null
+  echo "$textures" >"$stamp"
 done
 
 # EuRoC's ground truth starts after its first image: TUM files pair the poses by timestamp.
@@ -54,12 +89,14 @@ run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evalua
   format=$(trajectory_format "$layout")
   [ "$layout" = euroc ] && dataset=(--dataset euroc --sequence SYNTH_01)
   mkdir -p "$out/$method"
-  [ "${SFVO_RESULTS_REUSE:-0}" = 1 ] && [ -f "$out/$method/$name.json" ] && return 0
-  if ! "$build/infer/sfvo_infer" "${dataset[@]}" --root "$out/data/$name" --no-progress --format "$format" \
-      --out "$out/$method/$name.txt" --save-ground-truth "$out/data/$name/groundtruth.txt" \
-      --timing "$out/$method/$name-timing.csv" "$@" >"$out/$method/$name.log" 2>&1; then
-    echo "evaluate.sh: $method on $name failed: $(tail -1 "$out/$method/$name.log")" >&2
-    return 0
+  # A reused run (its JSON marks it complete) keeps its trajectory and is evaluated again.
+  if [ "${SFVO_RESULTS_REUSE:-0}" != 1 ] || [ ! -f "$out/$method/$name.json" ]; then
+    if ! "$build/infer/sfvo_infer" "${dataset[@]}" --root "$out/data/$name" --no-progress --format "$format" \
+        --out "$out/$method/$name.txt" --save-ground-truth "$out/data/$name/groundtruth.txt" \
+        --timing "$out/$method/$name-timing.csv" "$@" >"$out/$method/$name.log" 2>&1; then
+      echo "evaluate.sh: $method on $name failed: $(tail -1 "$out/$method/$name.log")" >&2
+      return 0
+    fi
   fi
   "$build/tools/sfvo_eval" --gt "$out/data/$name/groundtruth.txt" --est "$out/$method/$name.txt" --format "$format" \
     --json "$out/$method/$name.json" --plot "$out/$method/$name.png" >/dev/null ||
