@@ -4,6 +4,7 @@
 #include "sfvo/eval/rpe.h"
 #include "sfvo/eval/trajectory_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
