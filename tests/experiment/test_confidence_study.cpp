@@ -146,3 +146,25 @@ TEST_CASE("the study counts the moving cars of a synthetic sequence and draws on
   CHECK_THROWS_WITH(experiment::study_confidence(network, bare, 1, sequence->name()),
                     Catch::Contains("expected dense ground truth"));
 }
+
+TEST_CASE("a pair without any valid correspondence adds nothing to the study instead of failing",
+          "[experiment][confidence]") {
+  const auto& tiny = sfvo::test::tiny_kitti(/*dynamic=*/true);
+  const std::shared_ptr<const dataset::StereoSequence> sequence = dataset::open_sequence("kitti-color", tiny.root, "00");
+  const dataset::StereoPairDataset pairs(std::vector{sequence}, dataset::SampleOptions{});
+  torch::manual_seed(3);
+  auto options = sfvo::test::tiny_network_options();
+  options.min_disparity = 1e9;  // no disparity passes: every correspondence is invalid
+  model::SfvoNetwork network(options, PnpOptions{});
+  network->eval();
+  cv::Mat drawing;
+  const auto study = experiment::study_confidence(network, pairs, 2, sequence->name(), /*drawn=*/0, &drawing);
+  CHECK(study.pairs == 2);
+  CHECK(study.rotation_far_near.n_a + study.rotation_far_near.n_b == 0);
+  CHECK(study.pairs_with_moving_pixels == 0);
+  CHECK(study.moving_pixel_share > 0.005);  // the ground truth still has its cars
+  CHECK(std::isnan(study.rotation_far_near.ratio()));
+  // JSON has no NaN: the file holds null.
+  CHECK_THAT(study.to_json().dump(), Catch::Contains("\"rotation_far_over_near\":null"));
+  CHECK(drawing.rows == 4 * 2 * 96);
+}
