@@ -3,35 +3,19 @@
 // the alignment; the rest is the ground truth and the estimate, split at the first "\n---\n".
 // Allowed outcomes: success with finite figures, or sfvo::InputError. A NaN or inf figure, a crash
 // or another exception is a bug (a degenerate alignment must be refused, not returned).
-#include <unistd.h>
-
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <string>
 
+#include "fuzz/fuzz_input_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/eval/evaluation.h"
 
 namespace {
 
-namespace fs = std::filesystem;
 using sfvo::eval::ErrorStatistics;
-
-std::string write_input(const std::string& name, const std::string& text) {
-  static const fs::path dir = [] {
-    const fs::path base = fs::exists("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
-    const fs::path d = base / ("sfvo_fuzz_eval_" + std::to_string(getpid()));
-    fs::create_directories(d);
-    return d;
-  }();
-  const auto path = (dir / name).string();
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
 
 void require_finite(const ErrorStatistics& s) {
   for (double v : {s.rmse, s.mean, s.median, s.std, s.min, s.max}) {
@@ -54,8 +38,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   sfvo::eval::EvaluationOptions options;
   options.alignment = alignment;
   try {
-    const auto result = sfvo::eval::evaluate_files(write_input("gt.txt", text.substr(0, split)), gt_format,
-                                                   write_input("est.txt", text.substr(split + 5)), est_format, options);
+    const auto result = sfvo::eval::evaluate_files(sfvo::fuzz::write_input_file("gt.txt", text.substr(0, split)), gt_format,
+                                                   sfvo::fuzz::write_input_file("est.txt", text.substr(split + 5)), est_format, options);
     require_finite(result.ate_m);
     require_finite(result.rpe_translation_m);
     require_finite(result.rpe_rotation_deg);

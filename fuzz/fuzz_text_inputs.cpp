@@ -3,14 +3,11 @@
 // JSON file, PFM depth, the experiment config, a --set override and the training log of a resumed
 // run. The first byte picks the reader; the rest is the file. Any input must parse or raise
 // sfvo::InputError; anything else is a bug.
-#include <unistd.h>
-
 #include <cstddef>
 #include <cstdint>
-#include <filesystem>
-#include <fstream>
 #include <string>
 
+#include "fuzz/fuzz_input_file.h"
 #include "sfvo/config/experiment_config.h"
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/euroc.h"
@@ -23,23 +20,8 @@
 
 namespace {
 
-namespace fs = std::filesystem;
-
-// A private folder in memory-backed /dev/shm where it exists: every run writes one file.
-const fs::path& work_dir() {
-  static const fs::path dir = [] {
-    const fs::path base = fs::exists("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
-    const fs::path d = base / ("sfvo_fuzz_text_" + std::to_string(getpid()));
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
-
 std::string write_input(const std::string& name, const uint8_t* data, size_t size) {
-  const auto path = (work_dir() / name).string();
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  return path;
+  return sfvo::fuzz::write_input_file(name, std::string(reinterpret_cast<const char*>(data), size));
 }
 
 }  // namespace
@@ -63,7 +45,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       case 8: sfvo::dataset::read_euroc_ground_truth(write_input("gt.csv", data, size)); break;
       case 9: sfvo::dataset::read_tum_trajectory(write_input("gt.tum", data, size)); break;
       case 10: sfvo::dataset::read_depth(write_input("depth.pfm", data, size)); break;
-      case 11: sfvo::dataset::RigSequence(write_input("rig.json", data, size), work_dir().string()); break;
+      case 11: sfvo::dataset::RigSequence(write_input("rig.json", data, size)); break;
       case 12: sfvo::config::load_experiment_config(write_input("config.json", data, size)); break;
       case 13: {  // a --set override on the default config, as sfvo_train applies it
         auto resolved = sfvo::config::to_json(sfvo::config::ExperimentConfig{});
