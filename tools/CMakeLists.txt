@@ -4,6 +4,7 @@ sfvo_add_executable(sfvo_pnp_demo SOURCES sfvo_pnp_demo.cpp DEPS sfvo::solver cx
 if(NOT SFVO_WITHOUT_OPENCV)
   sfvo_add_executable(sfvo_eval SOURCES sfvo_eval.cpp DEPS sfvo::eval cxxopts::cxxopts)
   sfvo_add_executable(sfvo_synth SOURCES sfvo_synth.cpp DEPS sfvo::dataset sfvo::core cxxopts::cxxopts)
+  sfvo_add_executable(sfvo_check_data SOURCES sfvo_check_data.cpp DEPS sfvo::config sfvo::dataset sfvo::core cxxopts::cxxopts)
   sfvo_add_executable(sfvo_export SOURCES sfvo_export.cpp DEPS sfvo::deploy cxxopts::cxxopts)
   sfvo_add_executable(sfvo_strip_checkpoint SOURCES sfvo_strip_checkpoint.cpp DEPS sfvo::deploy sfvo::training cxxopts::cxxopts)
   sfvo_add_executable(sfvo_convergence SOURCES sfvo_convergence.cpp DEPS sfvo::experiment sfvo::deploy sfvo::eval cxxopts::cxxopts)

@@ -12,6 +12,7 @@ sfvo_add_library(sfvo_dataset
     rectification.cpp
     rig.cpp
     samples.cpp
+    sequence_check.cpp
     text_parsing.cpp
     synthetic/texture.cpp
     synthetic/scene.cpp

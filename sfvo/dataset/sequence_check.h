@@ -1,0 +1,106 @@
+#pragma once
+
+#include "sfvo/dataset/data_options.h"
+#include "sfvo/dataset/stereo_sequence.h"
+#include "sfvo/geometry/stereo_camera.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace sfvo::dataset {
+
+/// One feature matched between the left and right image of a stereo pair (pixel coordinates).
+struct StereoMatch {
+  cv::Point2f left;
+  cv::Point2f right;
+  /// x_left − x_right: positive for a correctly ordered rectified pair.
+  double disparity_px() const { return static_cast<double>(left.x) - right.x; }
+  /// y_left − y_right: zero for a rectified pair.
+  double row_offset_px() const { return static_cast<double>(left.y) - right.y; }
+};
+
+/// ORB features of the left image matched to the right image's (mutual best Hamming matches that
+/// pass Lowe's ratio test), without any epipolar constraint, so that a pair that is not rectified,
+/// or whose images are swapped, shows it. Accepts 8-bit gray or BGR images of one size; throws
+/// std::invalid_argument otherwise.
+std::vector<StereoMatch> match_stereo_features(const cv::Mat& left, const cv::Mat& right);
+
+/// What the matches of some stereo pairs say about a rig's calibration.
+struct StereoAlignment {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  size_t pairs = 0;    ///< pairs that were matched
+  size_t matches = 0;  ///< matches over all pairs
+  double median_abs_row_offset_px = kNaN;  ///< about 0 when rectified
+  /// Of the matches with |disparity| above one pixel, the share with negative disparity: about 0
+  /// when left and right are the right way round, near 1 when they are swapped.
+  double negative_disparity_fraction = kNaN;
+  double median_disparity_px = kNaN;  ///< over the matches with positive disparity
+  double median_depth_m = kNaN;       ///< fx·baseline / median disparity: says whether the baseline's unit is metres
+};
+
+/// Summarises matches (of one or more pairs of the camera `camera`).
+StereoAlignment summarise_stereo_matches(const std::vector<StereoMatch>& matches, size_t pairs,
+                                         const StereoCamera& camera);
+
+/// What check_sequence reads.
+struct SequenceCheckOptions {
+  /// Decode the images of every n-th frame (1: all), to find missing, unreadable or wrongly sized files.
+  size_t image_stride = 1;
+  /// Frames, evenly spaced over the sequence, whose left and right images are matched to check the
+  /// rectification (0: none).
+  size_t stereo_probe_frames = 8;
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// A sequence's health before a long training or inference run: what was read, the figures that tell
+/// a calibration or ground-truth mistake, and the problems and warnings found.
+struct SequenceReport {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::string name;
+  bool opened = true;  ///< false when the loader refused the sequence (its message is the one problem)
+  size_t frames = 0;
+  cv::Size image_size;
+  StereoCamera camera;
+  size_t images_read = 0;      ///< frames whose two images decoded
+  size_t unreadable_frames = 0;
+  double median_frame_interval_s = kNaN;
+  double max_frame_interval_s = kNaN;
+  size_t ground_truth_frames = 0;
+  /// Ground-truth motion between consecutive frames that both have a pose.
+  double path_length_m = 0.0;
+  double median_step_m = kNaN;
+  double max_step_m = kNaN;
+  double max_step_deg = kNaN;
+  StereoAlignment stereo;
+  /// Each makes the sequence unusable as it stands (names the frame or file).
+  std::vector<std::string> problems;
+  /// Worth a look, but the sequence can be used.
+  std::vector<std::string> warnings;
+
+  bool ok() const { return problems.empty(); }
+};
+
+/// Reads a sequence the way training and inference will (images, timestamps, ground truth) and checks
+/// its calibration on matched features. Bad frames are reported, not thrown.
+SequenceReport check_sequence(const StereoSequence& sequence, const SequenceCheckOptions& options = {});
+
+/// Opens and checks every sequence of the sets (an experiment config's data.train and
+/// data.validation). A sequence that does not open gets a report whose one problem is the loader's
+/// message (which names the file), so that one run lists every broken sequence.
+std::vector<SequenceReport> check_sequence_sets(const std::vector<SequenceSet>& sets,
+                                                const SequenceCheckOptions& options = {});
+
+/// A few lines for a terminal, problems and warnings last.
+std::string format_sequence_report(const SequenceReport& report);
+
+/// The report as JSON (NaN as null).
+nlohmann::json to_json(const SequenceReport& report);
+
+}  // namespace sfvo::dataset
