@@ -13,6 +13,7 @@ sfvo_add_library(sfvo_dataset
     rig.cpp
     samples.cpp
     sequence_check.cpp
+    stereo_alignment.cpp
     text_parsing.cpp
     synthetic/texture.cpp
     synthetic/scene.cpp

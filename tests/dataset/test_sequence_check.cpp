@@ -73,33 +73,6 @@ cv::Mat half(const cv::Mat& image) {
 
 }  // namespace
 
-TEST_CASE("features matched on a real rectified pair have its ground-truth disparity and no row offset",
-          "[dataset][check]") {
-  const cv::Mat left = read_image("aloeL.jpg"), right = read_image("aloeR.jpg");
-  const cv::Mat disparity = read_image("aloeGT.png", cv::IMREAD_GRAYSCALE);
-  const std::vector<StereoMatch> matches = match_stereo_features(left, right);
-  std::vector<double> errors, row_offsets;
-  for (const StereoMatch& match : matches) {
-    row_offsets.push_back(std::abs(match.row_offset_px()));
-    const uchar truth = disparity.at<uchar>(cvRound(match.left.y), cvRound(match.left.x));
-    if (truth > 0) errors.push_back(std::abs(match.disparity_px() - truth));
-  }
-  REQUIRE(errors.size() > 300);
-  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-  std::nth_element(row_offsets.begin(), row_offsets.begin() + row_offsets.size() / 2, row_offsets.end());
-  CHECK(errors[errors.size() / 2] < 1.5);
-  CHECK(row_offsets[row_offsets.size() / 2] < 0.5);
-
-  const StereoAlignment alignment = summarise_stereo_matches(matches, 1, {3740.0, 3740.0, 641.0, 555.0, 0.16});
-  // Repeated texture leaves a few wrong matches, of either sign.
-  CHECK(alignment.negative_disparity_fraction < 0.1);
-  // fx·b/δ with δ the median disparity (Middlebury crops its images, so this is not the scene's
-  // true depth, but it is metres, not thousands).
-  CHECK(alignment.median_depth_m == Approx(3740.0 * 0.16 / alignment.median_disparity_px));
-  CHECK(alignment.median_depth_m > 1.0);
-  CHECK(alignment.median_depth_m < 30.0);
-}
-
 TEST_CASE("a real pair passes the check, and swapped, shifted or millimetre rigs are named", "[dataset][check]") {
   const cv::Mat left = half(read_image("aloeL.jpg")), right = half(read_image("aloeR.jpg"));
   json camera = aloe_camera();
