@@ -6,4 +6,5 @@ sfvo_add_test(test_core
     test_exported_names.cpp
     test_cuda_graph.cpp
     test_zip_checksums.cpp
+    test_median.cpp
   DEPS sfvo::core)

@@ -2,6 +2,7 @@
 #include "sfvo/dataset/kitti.h"
 #include "sfvo/dataset/rig.h"
 #include "sfvo/dataset/sequence_check.h"
+#include "tests/dataset/opencv_doc_images.h"
 #include "tests/dataset/synth_fixture.h"
 #include "tests/support.h"
 
@@ -19,18 +20,9 @@
 
 using namespace sfvo::dataset;
 using json = nlohmann::json;
+using sfvo::test::opencv_doc_image;
 
 namespace {
-
-// A real rectified stereo pair with ground-truth disparity (Middlebury 2006 "Aloe", full size, as
-// Debian's opencv-doc ships it; the disparity PNG holds pixels at this size, 0 where unknown).
-const std::string kOpencvData = "/usr/share/doc/opencv-doc/examples/data/";
-
-cv::Mat read_image(const std::string& name, int flags = cv::IMREAD_COLOR) {
-  cv::Mat image = cv::imread(kOpencvData + name, flags);
-  REQUIRE_FALSE(image.empty());
-  return image;
-}
 
 // Middlebury 2006: focal length 3740 px, baseline 160 mm.
 json aloe_camera(double baseline_m = 0.160) {
@@ -74,7 +66,7 @@ cv::Mat half(const cv::Mat& image) {
 }  // namespace
 
 TEST_CASE("a real pair passes the check, and swapped, shifted or millimetre rigs are named", "[dataset][check]") {
-  const cv::Mat left = half(read_image("aloeL.jpg")), right = half(read_image("aloeR.jpg"));
+  const cv::Mat left = half(opencv_doc_image("aloeL.jpg")), right = half(opencv_doc_image("aloeR.jpg"));
   json camera = aloe_camera();
   camera["fx"] = camera["fy"] = 1870.0;
   camera["cx"] = 320.0;
@@ -133,7 +125,7 @@ TEST_CASE("a real pair passes the check, and swapped, shifted or millimetre rigs
 }
 
 TEST_CASE("an unreadable frame is a problem naming its file, and the check reads on", "[dataset][check][bad-input]") {
-  const cv::Mat left = half(read_image("aloeL.jpg")), right = half(read_image("aloeR.jpg"));
+  const cv::Mat left = half(opencv_doc_image("aloeL.jpg")), right = half(opencv_doc_image("aloeR.jpg"));
   const std::string dir = make_pair_rig(left, right, aloe_camera(), 4);
   std::ofstream(dir + "/r1.png", std::ios::trunc) << "\x89PNG\r\n";
   SequenceCheckOptions options;
@@ -205,7 +197,7 @@ TEST_CASE("the example rig file in data/ opens as it is", "[dataset][check][rig]
   // Its images and ground truth, made up here: two frames 50 ms apart named by nanosecond timestamps.
   const std::string dir = sfvo::test::make_temp_dir("rig_example");
   std::filesystem::copy_file(SFVO_RIG_EXAMPLE, dir + "/rig.json");
-  const cv::Mat left = read_image("aloeL.jpg"), right = read_image("aloeR.jpg");
+  const cv::Mat left = opencv_doc_image("aloeL.jpg"), right = opencv_doc_image("aloeR.jpg");
   cv::Mat left_720, right_720;
   cv::resize(left, left_720, cv::Size(1280, 720));
   cv::resize(right, right_720, cv::Size(1280, 720));

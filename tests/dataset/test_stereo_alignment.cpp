@@ -1,33 +1,21 @@
+#include "sfvo/core/median.h"
 #include "sfvo/dataset/stereo_alignment.h"
+#include "tests/dataset/opencv_doc_images.h"
 
 #include <catch2/catch.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
 
 using namespace sfvo::dataset;
-
-namespace {
-
-// A real rectified stereo pair with ground-truth disparity (Middlebury 2006 "Aloe", full size, as
-// Debian's opencv-doc ships it; the disparity PNG holds pixels at this size, 0 where unknown).
-const std::string kOpencvData = "/usr/share/doc/opencv-doc/examples/data/";
-
-cv::Mat read_image(const std::string& name, int flags = cv::IMREAD_COLOR) {
-  cv::Mat image = cv::imread(kOpencvData + name, flags);
-  REQUIRE_FALSE(image.empty());
-  return image;
-}
-
-}  // namespace
+using sfvo::test::opencv_doc_image;
 
 TEST_CASE("features matched on a real rectified pair have its ground-truth disparity and no row offset",
           "[dataset][check]") {
-  const cv::Mat left = read_image("aloeL.jpg"), right = read_image("aloeR.jpg");
-  const cv::Mat disparity = read_image("aloeGT.png", cv::IMREAD_GRAYSCALE);
+  const cv::Mat left = opencv_doc_image("aloeL.jpg"), right = opencv_doc_image("aloeR.jpg");
+  const cv::Mat disparity = opencv_doc_image("aloeGT.png", cv::IMREAD_GRAYSCALE);
   const std::vector<StereoMatch> matches = match_stereo_features(left, right);
   std::vector<double> errors, row_offsets;
   for (const StereoMatch& match : matches) {
@@ -36,10 +24,8 @@ TEST_CASE("features matched on a real rectified pair have its ground-truth dispa
     if (truth > 0) errors.push_back(std::abs(match.disparity_px() - truth));
   }
   REQUIRE(errors.size() > 300);
-  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-  std::nth_element(row_offsets.begin(), row_offsets.begin() + row_offsets.size() / 2, row_offsets.end());
-  CHECK(errors[errors.size() / 2] < 1.5);
-  CHECK(row_offsets[row_offsets.size() / 2] < 0.5);
+  CHECK(sfvo::median(errors) < 1.5);
+  CHECK(sfvo::median(row_offsets) < 0.5);
 
   const StereoAlignment alignment = summarise_stereo_matches(matches, 1, {3740.0, 3740.0, 641.0, 555.0, 0.16});
   // Repeated texture leaves a few wrong matches, of either sign.
@@ -52,7 +38,7 @@ TEST_CASE("features matched on a real rectified pair have its ground-truth dispa
 }
 
 TEST_CASE("swapped images give negative disparities", "[dataset][check]") {
-  const std::vector<StereoMatch> matches = match_stereo_features(read_image("aloeR.jpg"), read_image("aloeL.jpg"));
+  const std::vector<StereoMatch> matches = match_stereo_features(opencv_doc_image("aloeR.jpg"), opencv_doc_image("aloeL.jpg"));
   const StereoAlignment alignment = summarise_stereo_matches(matches, 1, {3740.0, 3740.0, 641.0, 555.0, 0.16});
   CHECK(alignment.matches > 300);
   CHECK(alignment.negative_disparity_fraction > 0.9);
