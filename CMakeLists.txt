@@ -32,11 +32,18 @@ if(NOT SFVO_WITHOUT_OPENCV)
   add_subdirectory(sfvo/pipeline)
   add_subdirectory(sfvo/experiment)
   add_subdirectory(sfvo/deploy)
-  add_subdirectory(train)
-  add_subdirectory(infer)
 endif()
 
+# The programs. The tests run several of them; the fuzz build (tools/fuzz.sh) has none, since its
+# instrumented libraries link only into the fuzz targets.
+if(SFVO_BUILD_TESTS AND NOT SFVO_BUILD_TOOLS)
+  message(FATAL_ERROR "SFVO_BUILD_TESTS=ON needs SFVO_BUILD_TOOLS=ON: the tests run the programs")
+endif()
 if(SFVO_BUILD_TOOLS)
+  if(NOT SFVO_WITHOUT_OPENCV)
+    add_subdirectory(train)
+    add_subdirectory(infer)
+  endif()
   add_subdirectory(tools)
 endif()
 
