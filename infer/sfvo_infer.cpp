@@ -13,6 +13,7 @@
 #include "sfvo/core/cuda_math.h"
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
+#include "sfvo/dataset/sequence_check.h"
 #include "sfvo/pipeline/classic_correspondences.h"
 #include "sfvo/pipeline/cuda_graph_network.h"
 #include "sfvo/pipeline/ground_truth_correspondences.h"
@@ -144,6 +145,11 @@ int main(int argc, char** argv) {
     if (mode == "gt" && kind == "kitti") kind = "kitti-color";
     const auto sequence = sfvo::dataset::open_sequence(kind, args.count("root") ? args["root"].as<std::string>() : "",
                                                        args["sequence"].as<std::string>(), args["rig"].as<std::string>());
+    // Swapped or unrectified cameras and a baseline in millimetres make a wrong trajectory, not an
+    // error: say so before the run (sfvo_check_data looks at the whole sequence).
+    for (const auto& line : sfvo::dataset::check_stereo_calibration(*sequence).messages()) {
+      std::fprintf(stderr, "sfvo_infer: warning: %s\n", line.c_str());
+    }
     sfvo::pipeline::Odometry odometry(odometry_options, make_source(mode, args, model));
 
     std::signal(SIGINT, request_stop);

@@ -23,6 +23,7 @@ constexpr double kSwappedFraction = 0.5;
 constexpr double kMinPlausibleDepthM = 0.2;
 constexpr double kMaxPlausibleDepthM = 500.0;
 constexpr size_t kMinMatches = 20;
+const char* const kIdenticalImages = ": the left and right images are identical (one folder named twice?)";
 // Reported in full up to this many; the rest are counted.
 constexpr size_t kMaxListedFrameProblems = 5;
 
@@ -111,6 +112,36 @@ void check_ground_truth(const StereoSequence& sequence, SequenceReport& report) 
   report.max_step_deg = max_step_rad * 180.0 / M_PI;
 }
 
+// The problems and warnings that the matches of the probed pairs imply.
+void judge_alignment(const StereoAlignment& stereo, const StereoCamera& camera, std::vector<std::string>& problems,
+                     std::vector<std::string>& warnings) {
+  const std::string from = " (from " + std::to_string(stereo.matches) + " features matched in " +
+                           std::to_string(stereo.pairs) + " stereo pairs)";
+  if (stereo.matches < kMinMatches) {
+    warnings.push_back("the rectification could not be checked: only " + std::to_string(stereo.matches) +
+                       " features matched in " + std::to_string(stereo.pairs) + " stereo pairs");
+    return;
+  }
+  if (stereo.negative_disparity_fraction > kSwappedFraction) {
+    problems.push_back("left and right look swapped: " + fixed(100.0 * stereo.negative_disparity_fraction, 0) +
+                       "% of the matched features lie further right in the left image than in the right" + from);
+  }
+  if (stereo.median_abs_row_offset_px > kMaxRowOffsetPx) {
+    problems.push_back("the pairs are not rectified: matched features are " +
+                       fixed(stereo.median_abs_row_offset_px, 2) + " px apart in rows (median; expected under " +
+                       fixed(kMaxRowOffsetPx, 1) + " px)" + from +
+                       "; check the intrinsics, distortion and T_left_right, or that the images are rectified");
+  }
+  if (std::isfinite(stereo.median_depth_m) &&
+      (stereo.median_depth_m < kMinPlausibleDepthM || stereo.median_depth_m > kMaxPlausibleDepthM)) {
+    warnings.push_back("matched features lie at a median depth of " + fixed(stereo.median_depth_m, 2) + " m (fx " +
+                       fixed(camera.fx, 1) + " px, baseline " + fixed(camera.baseline_m, 4) + " m, median disparity " +
+                       fixed(stereo.median_disparity_px, 1) + " px): is the baseline in metres?");
+  }
+}
+
+bool identical_images(const StereoFrame& frame) { return cv::norm(frame.left, frame.right, cv::NORM_INF) == 0.0; }
+
 void check_images(const StereoSequence& sequence, const SequenceCheckOptions& options, SequenceReport& report) {
   const std::vector<size_t> probes = probe_frames(sequence.size(), options.stereo_probe_frames);
   std::vector<StereoMatch> matches;
@@ -128,8 +159,8 @@ void check_images(const StereoSequence& sequence, const SequenceCheckOptions& op
     }
     ++report.images_read;
     if (!is_probe(i)) continue;
-    if (cv::norm(frame.left, frame.right, cv::NORM_INF) == 0.0) {
-      report.problems.push_back(frame_label(i) + ": the left and right images are identical (one folder named twice?)");
+    if (identical_images(frame)) {
+      report.problems.push_back(frame_label(i) + kIdenticalImages);
       continue;
     }
     const std::vector<StereoMatch> found = match_stereo_features(frame.left, frame.right);
@@ -141,31 +172,7 @@ void check_images(const StereoSequence& sequence, const SequenceCheckOptions& op
   }
   if (probes.empty() || pairs == 0) return;
   report.stereo = summarise_stereo_matches(matches, pairs, report.camera);
-  const StereoAlignment& stereo = report.stereo;
-  const std::string from = " (from " + std::to_string(stereo.matches) + " features matched in " +
-                           std::to_string(stereo.pairs) + " stereo pairs)";
-  if (stereo.matches < kMinMatches) {
-    report.warnings.push_back("the rectification could not be checked: only " + std::to_string(stereo.matches) +
-                              " features matched in " + std::to_string(stereo.pairs) + " stereo pairs");
-    return;
-  }
-  if (stereo.negative_disparity_fraction > kSwappedFraction) {
-    report.problems.push_back("left and right look swapped: " + fixed(100.0 * stereo.negative_disparity_fraction, 0) +
-                              "% of the matched features lie further right in the left image than in the right" + from);
-  }
-  if (stereo.median_abs_row_offset_px > kMaxRowOffsetPx) {
-    report.problems.push_back("the pairs are not rectified: matched features are " +
-                              fixed(stereo.median_abs_row_offset_px, 2) + " px apart in rows (median; expected under " +
-                              fixed(kMaxRowOffsetPx, 1) + " px)" + from +
-                              "; check the intrinsics, distortion and T_left_right, or that the images are rectified");
-  }
-  if (std::isfinite(stereo.median_depth_m) &&
-      (stereo.median_depth_m < kMinPlausibleDepthM || stereo.median_depth_m > kMaxPlausibleDepthM)) {
-    report.warnings.push_back("matched features lie at a median depth of " + fixed(stereo.median_depth_m, 2) +
-                              " m (fx " + fixed(report.camera.fx, 1) + " px, baseline " +
-                              fixed(report.camera.baseline_m, 4) + " m, median disparity " +
-                              fixed(stereo.median_disparity_px, 1) + " px): is the baseline in metres?");
-  }
+  judge_alignment(report.stereo, report.camera, report.problems, report.warnings);
 }
 
 nlohmann::json number_or_null(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(); }
@@ -195,6 +202,38 @@ SequenceReport check_sequence(const StereoSequence& sequence, const SequenceChec
   check_ground_truth(sequence, report);
   check_images(sequence, options, report);
   return report;
+}
+
+std::vector<std::string> CalibrationCheck::messages() const {
+  std::vector<std::string> lines = problems;
+  if (checked) lines.insert(lines.end(), warnings.begin(), warnings.end());
+  return lines;
+}
+
+CalibrationCheck check_stereo_calibration(const StereoSequence& sequence, size_t probe_frames_wanted) {
+  CalibrationCheck check;
+  std::vector<StereoMatch> matches;
+  size_t pairs = 0;
+  for (const size_t i : probe_frames(sequence.size(), probe_frames_wanted)) {
+    StereoFrame frame;
+    try {
+      frame = sequence.frame(i);
+    } catch (const std::exception&) {
+      continue;  // the run that follows reports it, with what it has done
+    }
+    if (identical_images(frame)) {
+      check.problems.push_back(frame_label(i) + kIdenticalImages);
+      continue;
+    }
+    const std::vector<StereoMatch> found = match_stereo_features(frame.left, frame.right);
+    matches.insert(matches.end(), found.begin(), found.end());
+    ++pairs;
+  }
+  if (pairs == 0) return check;
+  check.stereo = summarise_stereo_matches(matches, pairs, sequence.camera());
+  check.checked = check.stereo.matches >= kMinMatches;
+  judge_alignment(check.stereo, sequence.camera(), check.problems, check.warnings);
+  return check;
 }
 
 std::vector<SequenceReport> check_sequence_sets(const std::vector<SequenceSet>& sets,

@@ -59,6 +59,19 @@ struct SequenceReport {
 /// its calibration on matched features. Bad frames are reported, not thrown.
 SequenceReport check_sequence(const StereoSequence& sequence, const SequenceCheckOptions& options = {});
 
+/// The calibration part of check_sequence alone, on `probe_frames` frames spread over the sequence:
+/// a quick look (a few frames read) that sfvo_infer takes before it runs. Frames that do not read
+/// are skipped; too few matches give a warning.
+struct CalibrationCheck {
+  StereoAlignment stereo;
+  bool checked = false;  ///< enough features matched to judge the rectification
+  std::vector<std::string> problems;
+  std::vector<std::string> warnings;
+  /// What a user should hear: the problems, and the warnings when the rectification was judged.
+  std::vector<std::string> messages() const;
+};
+CalibrationCheck check_stereo_calibration(const StereoSequence& sequence, size_t probe_frames = 3);
+
 /// Opens and checks every sequence of the sets (an experiment config's data.train and
 /// data.validation). A sequence that does not open gets a report whose one problem is the loader's
 /// message (which names the file), so that one run lists every broken sequence.

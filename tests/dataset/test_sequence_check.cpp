@@ -124,6 +124,28 @@ TEST_CASE("a real pair passes the check, and swapped, shifted or millimetre rigs
   }
 }
 
+TEST_CASE("the quick calibration check names a swapped rig and is silent on a good one", "[dataset][check]") {
+  const cv::Mat left = half(opencv_doc_image("aloeL.jpg")), right = half(opencv_doc_image("aloeR.jpg"));
+  json camera = aloe_camera();
+  camera["fx"] = camera["fy"] = 1870.0;
+  camera["cx"] = 320.0;
+  camera["cy"] = 277.0;
+  const CalibrationCheck good = check_stereo_calibration(RigSequence(make_pair_rig(left, right, camera) + "/rig.json"));
+  CHECK(good.checked);
+  CHECK(good.stereo.pairs == 3);
+  CHECK(good.messages().empty());
+  const CalibrationCheck swapped = check_stereo_calibration(RigSequence(make_pair_rig(right, left, camera) + "/rig.json"), 1);
+  CHECK(swapped.stereo.pairs == 1);
+  REQUIRE(swapped.messages().size() == 1);
+  CHECK_THAT(swapped.messages()[0], Catch::StartsWith("left and right look swapped"));
+  // A blank pair matches nothing: nothing to judge, so no warning for the user either.
+  const cv::Mat blank(96, 160, CV_8UC3, cv::Scalar(90, 90, 90)), other(96, 160, CV_8UC3, cv::Scalar(91, 90, 90));
+  const CalibrationCheck unjudged = check_stereo_calibration(RigSequence(make_pair_rig(blank, other, camera) + "/rig.json"));
+  CHECK_FALSE(unjudged.checked);
+  CHECK_FALSE(unjudged.warnings.empty());
+  CHECK(unjudged.messages().empty());
+}
+
 TEST_CASE("an unreadable frame is a problem naming its file, and the check reads on", "[dataset][check][bad-input]") {
   const cv::Mat left = half(opencv_doc_image("aloeL.jpg")), right = half(opencv_doc_image("aloeR.jpg"));
   const std::string dir = make_pair_rig(left, right, aloe_camera(), 4);

@@ -71,6 +71,7 @@ TEST_CASE("sfvo_infer gt mode writes the trajectory, timings, health, covariance
                            "/conf --save-ground-truth " + out + "/gt.txt");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, !Catch::Contains("warning"));
   const auto estimate = eval::read_trajectory(out + "/traj.txt", eval::TrajectoryFormat::kTum);
   const auto gt = eval::read_trajectory(out + "/gt.txt", eval::TrajectoryFormat::kTum);
   CHECK(estimate.size() == 6);
@@ -117,6 +118,22 @@ TEST_CASE("sfvo_infer --min-weight-mass decides which frames keep the previous m
                                   "/n.txt --min-weight-mass -1");
   CHECK(negative.exit_code == 2);
   CHECK_THAT(negative.output, Catch::Contains("min_weight_mass"));
+}
+
+TEST_CASE("sfvo_infer warns before the run when left and right look swapped", "[pipeline][infer]") {
+  const std::string root = copy_of_tiny_sequence();
+  const std::string sequence = root + "/sequences/00/";
+  for (const auto& [left, right] : {std::pair{"image_0", "image_1"}, std::pair{"image_2", "image_3"}}) {
+    if (!fs::exists(sequence + left)) continue;
+    fs::rename(sequence + left, sequence + "swap");
+    fs::rename(sequence + right, sequence + left);
+    fs::rename(sequence + "swap", sequence + right);
+  }
+  const std::string out = test::make_temp_dir("sfvo_infer_swapped");
+  const auto r = run_infer("--correspondence classic --root " + root + " --sequence 00 --max-frames 3 --out " + out + "/traj.txt");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("sfvo_infer: warning: left and right look swapped"));
 }
 
 TEST_CASE("sfvo_infer rejects a sequence that does not exist with exit code 2", "[pipeline][infer]") {
