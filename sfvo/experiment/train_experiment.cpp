@@ -1,13 +1,30 @@
 #include "sfvo/experiment/train_experiment.h"
 
+#include <cstdio>
+#include <memory>
 #include <stdexcept>
+#include <vector>
 
 #include "sfvo/dataset/data_options.h"
+#include "sfvo/dataset/sequence_check.h"
 #include "sfvo/experiment/odometry_validator.h"
 #include "sfvo/experiment/sfvo_task.h"
 #include "sfvo/training/distributed.h"
 
 namespace sfvo::experiment {
+namespace {
+
+// A swapped or unrectified rig trains the network on wrong geometry without any error: say so
+// before the first step (sfvo_check_data looks at whole sequences).
+void warn_about_calibration(const std::vector<std::shared_ptr<const dataset::StereoSequence>>& sequences) {
+  for (const auto& sequence : sequences) {
+    for (const auto& line : dataset::check_stereo_calibration(*sequence).messages()) {
+      std::fprintf(stderr, "sfvo_train: warning: %s: %s\n", sequence->name().c_str(), line.c_str());
+    }
+  }
+}
+
+}  // namespace
 
 training::TrainResult train_experiment(const config::ExperimentConfig& config, const std::string& resume_from) {
   config::validate(config, "config");
@@ -34,8 +51,9 @@ training::TrainResult train_experiment(const config::ExperimentConfig& config, c
   dataset::SampleOptions samples = config.data.samples;
   samples.require_pose = config.loss.supervision == model::Supervision::kPose;
   samples.load_dense_ground_truth = config.loss.correspondence_supervision_weight > 0;
-  auto train_set = std::make_shared<const dataset::StereoPairDataset>(
-      dataset::open_sequence_sets(config.data.train), samples);
+  const auto train_sequences = dataset::open_sequence_sets(config.data.train);
+  if (rank == 0) warn_about_calibration(train_sequences);
+  auto train_set = std::make_shared<const dataset::StereoPairDataset>(train_sequences, samples);
   dataset::LoaderOptions loader;
   loader.batch_size = static_cast<int>(training::local_batch_size(config.training.batch_size, world));
   loader.workers = config.training.num_workers;

@@ -28,6 +28,17 @@ for f in checkpoint.pt config.json train_log.jsonl loss.png; do [ -s "$tmp/run/$
 grep -q '"type":"validation"' "$tmp/run/train_log.jsonl" || fail "no validation record"
 grep -q '"ate_m"' "$tmp/run/train_log.jsonl" || fail "validation without ATE"
 grep -q '"num_transformer_layers": 1' "$tmp/run/config.json" || fail "resolved config lacks the override"
+grep -q "warning" "$tmp/stderr" && fail "a rendered sequence gave a warning: $(cat "$tmp/stderr")"
+
+# Left and right swapped: training runs (nothing is wrong with the files) but says so first.
+cp -r "$tmp/data" "$tmp/swapped"
+mv "$tmp/swapped/sequences/00/image_2" "$tmp/swapped/sequences/00/left"
+mv "$tmp/swapped/sequences/00/image_3" "$tmp/swapped/sequences/00/image_2"
+mv "$tmp/swapped/sequences/00/left" "$tmp/swapped/sequences/00/image_3"
+expect_code 0 "${small[@]}" --set training.epochs=1 --set training.output_dir="$tmp/swapped_run" \
+  --set "data.train=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/swapped\", \"sequences\": [\"00\"]}]"
+grep -q "sfvo_train: warning: kitti/00: left and right look swapped" "$tmp/stderr" ||
+  fail "swapped cameras not named: $(cat "$tmp/stderr")"
 
 expect_code 0 "${small[@]}" --set training.epochs=2 --resume "$tmp/run/checkpoint.pt"
 [ "$(grep -c '"type":"train"' "$tmp/run/train_log.jsonl")" = 4 ] || fail "resume did not continue to 4 steps"
