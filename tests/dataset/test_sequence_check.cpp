@@ -159,6 +159,15 @@ TEST_CASE("an unreadable frame is a problem naming its file, and the check reads
   REQUIRE(report.problems.size() == 1);
   CHECK_THAT(report.problems[0], Catch::StartsWith("frame 1: ") && Catch::Contains("r1.png"));
   CHECK(report.stereo.pairs == 2);
+  // Every other frame, no stereo probes: the broken frame 1 is not read.
+  options.image_stride = 2;
+  options.stereo_probe_frames = 0;
+  const SequenceReport strided = check_sequence(RigSequence(dir + "/rig.json"), options);
+  CHECK(strided.ok());
+  CHECK(strided.images_read == 2);
+  CHECK(strided.stereo.pairs == 0);
+  options.image_stride = 0;
+  CHECK_THROWS_WITH(check_sequence(RigSequence(dir + "/rig.json"), options), Catch::Contains("image_stride"));
 }
 
 TEST_CASE("a rendered KITTI sequence passes, with its ground truth's motion", "[dataset][check]") {
