@@ -60,7 +60,7 @@ struct SequenceReport {
 SequenceReport check_sequence(const StereoSequence& sequence, const SequenceCheckOptions& options = {});
 
 /// The calibration part of check_sequence alone, on `probe_frames` frames spread over the sequence:
-/// a quick look (a few frames read) that sfvo_infer takes before it runs. Frames that do not read
+/// a quick look (a few frames read) that sfvo_infer and sfvo_train take before they run. Frames that do not read
 /// are skipped; too few matches give a warning.
 struct CalibrationCheck {
   StereoAlignment stereo;
