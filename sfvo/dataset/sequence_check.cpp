@@ -1,13 +1,13 @@
 #include "sfvo/dataset/sequence_check.h"
 
 #include "sfvo/core/error.h"
+#include "sfvo/core/fixed_format.h"
 #include "sfvo/core/median.h"
 #include "sfvo/dataset/open_sequence.h"
 
 #include <algorithm>
 #include <cmath>
 #include <exception>
-#include <iomanip>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -23,15 +23,8 @@ constexpr double kSwappedFraction = 0.5;
 constexpr double kMinPlausibleDepthM = 0.2;
 constexpr double kMaxPlausibleDepthM = 500.0;
 constexpr size_t kMinMatches = 20;
-const char* const kIdenticalImages = ": the left and right images are identical (one folder named twice?)";
 // Reported in full up to this many; the rest are counted.
 constexpr size_t kMaxListedFrameProblems = 5;
-
-std::string fixed(double value, int digits) {
-  std::ostringstream text;
-  text << std::fixed << std::setprecision(digits) << value;
-  return text.str();
-}
 
 std::string frame_label(size_t i) { return "frame " + std::to_string(i); }
 
@@ -140,12 +133,36 @@ void judge_alignment(const StereoAlignment& stereo, const StereoCamera& camera, 
   }
 }
 
-bool identical_images(const StereoFrame& frame) { return cv::norm(frame.left, frame.right, cv::NORM_INF) == 0.0; }
+// The matches of the probed stereo pairs, gathered frame by frame, and what they say in the end.
+struct StereoProbes {
+  std::vector<StereoMatch> matches;
+  size_t pairs = 0;
+
+  // Matches frame i's pair, or names the frame in `problems` when its two images are identical.
+  void add(const StereoFrame& frame, size_t i, std::vector<std::string>& problems) {
+    if (cv::norm(frame.left, frame.right, cv::NORM_INF) == 0.0) {
+      problems.push_back(frame_label(i) + ": the left and right images are identical (one folder named twice?)");
+      return;
+    }
+    const std::vector<StereoMatch> found = match_stereo_features(frame.left, frame.right);
+    matches.insert(matches.end(), found.begin(), found.end());
+    ++pairs;
+  }
+
+  // The summary, judged into problems and warnings; nothing when no pair was matched.
+  StereoAlignment finish(const StereoCamera& camera, std::vector<std::string>& problems,
+                         std::vector<std::string>& warnings) const {
+    if (pairs == 0) return {};
+    const StereoAlignment alignment = summarise_stereo_matches(matches, pairs, camera);
+    judge_alignment(alignment, camera, problems, warnings);
+    return alignment;
+  }
+};
 
 void check_images(const StereoSequence& sequence, const SequenceCheckOptions& options, SequenceReport& report) {
   const std::vector<size_t> probes = probe_frames(sequence.size(), options.stereo_probe_frames);
-  std::vector<StereoMatch> matches;
-  size_t pairs = 0, listed = 0;
+  StereoProbes stereo;
+  size_t listed = 0;
   auto is_probe = [&](size_t i) { return std::binary_search(probes.begin(), probes.end(), i); };
   for (size_t i = 0; i < sequence.size(); ++i) {
     if (i % options.image_stride != 0 && !is_probe(i)) continue;
@@ -158,21 +175,12 @@ void check_images(const StereoSequence& sequence, const SequenceCheckOptions& op
       continue;
     }
     ++report.images_read;
-    if (!is_probe(i)) continue;
-    if (identical_images(frame)) {
-      report.problems.push_back(frame_label(i) + kIdenticalImages);
-      continue;
-    }
-    const std::vector<StereoMatch> found = match_stereo_features(frame.left, frame.right);
-    matches.insert(matches.end(), found.begin(), found.end());
-    ++pairs;
+    if (is_probe(i)) stereo.add(frame, i, report.problems);
   }
   if (report.unreadable_frames > kMaxListedFrameProblems) {
     report.problems.push_back(std::to_string(report.unreadable_frames) + " frames in all could not be read");
   }
-  if (probes.empty() || pairs == 0) return;
-  report.stereo = summarise_stereo_matches(matches, pairs, report.camera);
-  judge_alignment(report.stereo, report.camera, report.problems, report.warnings);
+  report.stereo = stereo.finish(report.camera, report.problems, report.warnings);
 }
 
 nlohmann::json number_or_null(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(); }
@@ -212,8 +220,7 @@ std::vector<std::string> CalibrationCheck::messages() const {
 
 CalibrationCheck check_stereo_calibration(const StereoSequence& sequence, size_t probe_frames_wanted) {
   CalibrationCheck check;
-  std::vector<StereoMatch> matches;
-  size_t pairs = 0;
+  StereoProbes stereo;
   for (const size_t i : probe_frames(sequence.size(), probe_frames_wanted)) {
     StereoFrame frame;
     try {
@@ -221,18 +228,10 @@ CalibrationCheck check_stereo_calibration(const StereoSequence& sequence, size_t
     } catch (const std::exception&) {
       continue;  // the run that follows reports it, with what it has done
     }
-    if (identical_images(frame)) {
-      check.problems.push_back(frame_label(i) + kIdenticalImages);
-      continue;
-    }
-    const std::vector<StereoMatch> found = match_stereo_features(frame.left, frame.right);
-    matches.insert(matches.end(), found.begin(), found.end());
-    ++pairs;
+    stereo.add(frame, i, check.problems);
   }
-  if (pairs == 0) return check;
-  check.stereo = summarise_stereo_matches(matches, pairs, sequence.camera());
+  check.stereo = stereo.finish(sequence.camera(), check.problems, check.warnings);
   check.checked = check.stereo.matches >= kMinMatches;
-  judge_alignment(check.stereo, sequence.camera(), check.problems, check.warnings);
   return check;
 }
 

@@ -4,17 +4,12 @@
 #include <sstream>
 
 #include "sfvo/core/atomic_file.h"
+#include "sfvo/core/fixed_format.h"
 
 namespace sfvo::eval {
 namespace {
 
 nlohmann::json value_or_null(bool defined, double value) { return defined ? nlohmann::json(value) : nlohmann::json(); }
-
-std::string fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
-  return buffer;
-}
 
 std::string alignment_description(const EvaluationResult& result) {
   switch (result.alignment) {
