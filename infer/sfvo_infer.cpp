@@ -14,11 +14,8 @@
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/dataset/sequence_check.h"
-#include "sfvo/pipeline/classic_correspondences.h"
-#include "sfvo/pipeline/cuda_graph_network.h"
-#include "sfvo/pipeline/ground_truth_correspondences.h"
+#include "sfvo/pipeline/make_correspondence_source.h"
 #include "sfvo/pipeline/model_file.h"
-#include "sfvo/pipeline/network_correspondences.h"
 #include "sfvo/pipeline/run_sequence.h"
 
 namespace {
@@ -29,32 +26,6 @@ void request_stop(int) { g_stop = true; }
 std::string required(const cxxopts::ParseResult& args, const std::string& flag) {
   if (!args.count(flag)) throw sfvo::InputError("usage: expected --" + flag + ", got none (see --help)");
   return args[flag].as<std::string>();
-}
-
-std::unique_ptr<sfvo::pipeline::CorrespondenceSource> make_source(const std::string& kind,
-                                                                  const cxxopts::ParseResult& args,
-                                                                  std::optional<sfvo::pipeline::SfvoModelFile>& model) {
-  if (kind == "model") {
-    sfvo::pipeline::NetworkCorrespondencesOptions options;
-    options.width = static_cast<int>(model->input_width);
-    options.height = static_cast<int>(model->input_height);
-    options.size_divisor = static_cast<int>(model->size_divisor);
-    options.min_disparity = model->min_disparity;
-    options.device = torch::Device(args["device"].as<std::string>());
-    auto network = sfvo::pipeline::torchscript_network(*model);
-    if (args.count("cuda-graph")) network = sfvo::pipeline::cuda_graph_network(network);
-    return std::make_unique<sfvo::pipeline::NetworkCorrespondences>(network, options);
-  }
-  const auto max_points = args["max-points"].as<int64_t>();
-  if (kind == "classic") {
-    sfvo::pipeline::ClassicCorrespondencesOptions options;
-    options.scale = args["scale"].as<double>();
-    options.max_points = max_points;
-    return std::make_unique<sfvo::pipeline::ClassicCorrespondences>(options);
-  }
-  sfvo::pipeline::GroundTruthCorrespondencesOptions options;
-  options.max_points = max_points;
-  return std::make_unique<sfvo::pipeline::GroundTruthCorrespondences>(options);
 }
 
 }  // namespace
@@ -98,19 +69,18 @@ int main(int argc, char** argv) {
       return 0;
     }
     const std::string mode = args["correspondence"].as<std::string>();
-    if (mode != "model" && mode != "classic" && mode != "gt") {
-      throw sfvo::InputError("--correspondence: expected model, classic or gt, got " + mode);
-    }
     const std::string device = args["device"].as<std::string>();
     if (device != "cpu" && device != "cuda") throw sfvo::InputError("--device: expected cpu or cuda, got " + device);
+    sfvo::pipeline::CorrespondenceSourceSettings source;
+    source.device = torch::Device(device);
+    source.cuda_graph = args.count("cuda-graph") > 0;
+    source.classic_scale = args["scale"].as<double>();
+    source.max_points = args["max-points"].as<int64_t>();
+    sfvo::pipeline::check_correspondence_choice(mode, source);
     if (device == "cuda" && !torch::cuda::is_available()) {
       throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
     }
     if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"));
-    if (args.count("cuda-graph") && (device != "cuda" || mode != "model")) {
-      throw sfvo::InputError("--cuda-graph: expected --device cuda and --correspondence model, got --device " + device +
-                             " and --correspondence " + mode);
-    }
     std::optional<sfvo::pipeline::SfvoModelFile> model;
     if (mode == "model") {
       model = sfvo::pipeline::load_sfvo_model(required(args, "model"), torch::Device(device));
@@ -150,7 +120,7 @@ int main(int argc, char** argv) {
     for (const auto& line : sfvo::dataset::check_stereo_calibration(*sequence).messages()) {
       std::fprintf(stderr, "sfvo_infer: warning: %s\n", line.c_str());
     }
-    sfvo::pipeline::Odometry odometry(odometry_options, make_source(mode, args, model));
+    sfvo::pipeline::Odometry odometry(odometry_options, sfvo::pipeline::make_correspondence_source(mode, model, source));
 
     std::signal(SIGINT, request_stop);
     std::signal(SIGTERM, request_stop);

@@ -5,6 +5,7 @@ sfvo_add_library(sfvo_pipeline
     cv_tensor.cpp
     ground_truth_correspondences.cpp
     classic_correspondences.cpp
+    make_correspondence_source.cpp
     odometry.cpp
     model_file.cpp
     network_correspondences.cpp

@@ -3,6 +3,7 @@ sfvo_add_test(test_pipeline
     ../dataset/synth_fixture.cpp
     sequence_fixture.cpp
     test_cuda_graph_network.cpp
+    test_make_correspondence_source.cpp
     test_odometry.cpp
     test_sfvo_infer_binary.cpp
   DEPS sfvo::pipeline)
