@@ -26,9 +26,9 @@ void DataOptions::validate() const {
   check_sets(train, "train");
   check_sets(validation, "validation");
   try {
-    samples.validate();
+    samples.validate("data.samples.");
   } catch (const std::invalid_argument& e) {
-    rule(false, std::string("data: ") + e.what());
+    rule(false, e.what());
   }
   rule(validation_max_frames >= 0 && validation_max_frames != 1,
        "data.validation_max_frames = " + std::to_string(validation_max_frames) + " violates 0 or >= 2");

@@ -1,5 +1,6 @@
 #include "sfvo/dataset/samples.h"
 
+#include "sfvo/core/number_text.h"
 #include "sfvo/dataset/image_io.h"
 
 #include <opencv2/imgproc.hpp>
@@ -61,10 +62,10 @@ torch::Tensor stack_or_undefined(const std::vector<StereoPairSample>& s, torch::
 
 }  // namespace
 
-void SampleOptions::validate() const {
+void SampleOptions::validate(const std::string& key_prefix) const {
   std::string problems;
   auto check = [&](bool ok, const std::string& message) {
-    if (!ok) problems += (problems.empty() ? "" : "; ") + message;
+    if (!ok) problems += (problems.empty() ? "" : "; ") + key_prefix + message;
   };
   check(stride >= 1, "stride = " + std::to_string(stride) + " violates >= 1");
   check(factor >= 1, "factor = " + std::to_string(factor) + " violates >= 1");
@@ -74,10 +75,10 @@ void SampleOptions::validate() const {
         "height = " + std::to_string(height) + " violates a multiple of factor " + std::to_string(factor));
   check(resize_mode == "resize" || resize_mode == "center_crop" || resize_mode == "random_crop",
         "resize_mode = '" + resize_mode + "' violates one of resize, center_crop, random_crop");
-  check(brightness >= 0.0 && brightness < 1.0, "brightness = " + std::to_string(brightness) + " violates 0 <= b < 1");
-  check(contrast >= 0.0 && contrast < 1.0, "contrast = " + std::to_string(contrast) + " violates 0 <= c < 1");
-  check(gamma >= 0.0 && gamma < 1.0, "gamma = " + std::to_string(gamma) + " violates 0 <= g < 1");
-  if (!problems.empty()) throw std::invalid_argument("SampleOptions: " + problems);
+  check(brightness >= 0.0 && brightness < 1.0, "brightness = " + number_text(brightness) + " violates 0 <= b < 1");
+  check(contrast >= 0.0 && contrast < 1.0, "contrast = " + number_text(contrast) + " violates 0 <= c < 1");
+  check(gamma >= 0.0 && gamma < 1.0, "gamma = " + number_text(gamma) + " violates 0 <= g < 1");
+  if (!problems.empty()) throw std::invalid_argument(problems);
 }
 
 StereoPairDataset::StereoPairDataset(std::vector<std::shared_ptr<const StereoSequence>> sequences, SampleOptions options)

@@ -38,8 +38,9 @@ struct SampleOptions {
   /// Read dense ground truth (disparity, flow, depth) when the dataset has it.
   bool load_dense_ground_truth = true;
 
-  /// Throws std::invalid_argument naming each field that violates its rule.
-  void validate() const;
+  /// Throws std::invalid_argument naming each field that violates its rule, as
+  /// "<key_prefix><field> = <value> violates <rule>" (the config reads these as data.samples.*).
+  void validate(const std::string& key_prefix = "data.samples.") const;
 };
 
 /// One training sample: two rectified stereo frames at t and t + stride.

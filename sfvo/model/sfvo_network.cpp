@@ -3,6 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sfvo/core/number_text.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/geometry/projection.h"
 
@@ -16,12 +17,11 @@ void SfvoNetworkOptions::validate() const {
   };
   auto check = [&](const char* prefix, const unimatch::UniMatchOptions& o, unimatch::Task task) {
     try {
-      o.validate();
+      o.validate(std::string(prefix) + ".");
     } catch (const std::exception& e) {
-      add(std::string(prefix) + ": " + e.what());
+      add(e.what());
     }
     if (o.task != task) add(std::string(prefix) + ".task = " + unimatch::to_string(o.task) + " violates == " + unimatch::to_string(task));
-    if (o.upsample_factor != 8) add(std::string(prefix) + ".upsample_factor = " + std::to_string(o.upsample_factor) + " violates == 8");
   };
   if (!share_unimatch) check("model.stereo", stereo, unimatch::Task::kStereo);
   check("model.flow", flow, unimatch::Task::kFlow);
@@ -31,7 +31,7 @@ void SfvoNetworkOptions::validate() const {
     add(std::string("model.") + e.what());
   }
   if (!(min_disparity > 0) || !std::isfinite(min_disparity))
-    add("model.min_disparity = " + std::to_string(min_disparity) + " violates > 0 and finite");
+    add("model.min_disparity = " + number_text(min_disparity) + " violates > 0 and finite");
   if (problems.tellp() > 0) throw std::invalid_argument(problems.str());
 }
 

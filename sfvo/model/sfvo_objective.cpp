@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "sfvo/core/error.h"
+#include "sfvo/core/number_text.h"
 #include "sfvo/geometry/projection.h"
 #include "sfvo/geometry/se3.h"
 #include "sfvo/loss/confidence_loss.h"
@@ -30,15 +31,15 @@ void ObjectiveOptions::validate() const {
     problems << problem;
   };
   rule(photometric_weight >= 0 && std::isfinite(photometric_weight),
-       "loss.photometric_weight = " + std::to_string(photometric_weight) + " violates >= 0 and finite");
+       "loss.photometric_weight = " + number_text(photometric_weight) + " violates >= 0 and finite");
   rule(correspondence_supervision_weight >= 0 && std::isfinite(correspondence_supervision_weight),
-       "loss.correspondence_supervision_weight = " + std::to_string(correspondence_supervision_weight) +
+       "loss.correspondence_supervision_weight = " + number_text(correspondence_supervision_weight) +
            " violates >= 0 and finite");
   const auto& c = terms.confidence;
   rule(c.reference_margin >= 0 && c.reference_margin < 1,
-       "loss.reference_margin = " + std::to_string(c.reference_margin) + " violates in [0, 1)");
-  rule(c.weight_epsilon > 0, "loss.weight_epsilon = " + std::to_string(c.weight_epsilon) + " violates > 0");
-  rule(c.cos_clamp > 0 && c.cos_clamp < 0.1, "loss.cos_clamp = " + std::to_string(c.cos_clamp) + " violates in (0, 0.1)");
+       "loss.reference_margin = " + number_text(c.reference_margin) + " violates in [0, 1)");
+  rule(c.weight_epsilon > 0, "loss.weight_epsilon = " + number_text(c.weight_epsilon) + " violates > 0");
+  rule(c.cos_clamp > 0 && c.cos_clamp < 0.1, "loss.cos_clamp = " + number_text(c.cos_clamp) + " violates in (0, 0.1)");
   if (problems.tellp() > 0) throw std::invalid_argument(problems.str());
 }
 

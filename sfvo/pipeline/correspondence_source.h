@@ -40,8 +40,8 @@ struct FramePair {
 };
 
 /// Where the correspondences come from: classic stereo matching and optical flow, the dataset's
-/// ground truth, or (later) the SFVO network. Sources keep the per-frame data of the last frame so
-/// that frame t+1's work is reused as frame t of the next pair.
+/// ground truth, or an exported SFVO model (NetworkCorrespondences). Sources keep the per-frame
+/// data of the last frame so that frame t+1's work is reused as frame t of the next pair.
 class CorrespondenceSource {
  public:
   virtual ~CorrespondenceSource() = default;

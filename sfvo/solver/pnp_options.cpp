@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "sfvo/core/number_text.h"
+
 namespace sfvo {
 
 PnpMode pnp_mode_from_string(const std::string& name) {
@@ -50,9 +52,10 @@ void PnpOptions::validate() const {
   };
   rule(iterations > 0, "solver.iterations = " + std::to_string(iterations) + " violates > 0");
   rule(min_correspondences >= 3, "solver.min_correspondences = " + std::to_string(min_correspondences) + " violates >= 3");
-  rule(relative_damping >= 0 && relative_damping < 1, "solver.relative_damping violates 0 <= x < 1");
-  rule(rank_tolerance > 0 && rank_tolerance < 1, "solver.rank_tolerance violates 0 < x < 1");
-  rule(condition_tolerance > 0 && condition_tolerance < 1, "solver.condition_tolerance violates 0 < x < 1");
+  rule(relative_damping >= 0 && relative_damping < 1, "solver.relative_damping = " + number_text(relative_damping) + " violates 0 <= x < 1");
+  rule(rank_tolerance > 0 && rank_tolerance < 1, "solver.rank_tolerance = " + number_text(rank_tolerance) + " violates 0 < x < 1");
+  rule(condition_tolerance > 0 && condition_tolerance < 1, "solver.condition_tolerance = " + number_text(condition_tolerance) +
+                                                                  " violates 0 < x < 1");
   if (!problems.empty()) throw std::invalid_argument(problems);
 }
 

@@ -1,18 +1,10 @@
 #include "sfvo/training/training_options.h"
 
-#include <sstream>
 #include <stdexcept>
 
+#include "sfvo/core/number_text.h"
+
 namespace sfvo::training {
-namespace {
-
-std::string number(double value) {
-  std::ostringstream out;
-  out << value;
-  return out.str();
-}
-
-}  // namespace
 
 std::string to_string(MixedPrecision value) {
   switch (value) {
@@ -57,12 +49,12 @@ void TrainingOptions::validate() const {
   };
   rule(epochs > 0, "epochs", std::to_string(epochs), "> 0");
   rule(batch_size > 0, "batch_size", std::to_string(batch_size), "> 0");
-  rule(lr > 0, "lr", number(lr), "> 0");
-  rule(weight_decay >= 0, "weight_decay", number(weight_decay), ">= 0");
-  rule(adam_beta1 >= 0 && adam_beta1 < 1, "adam_beta1", number(adam_beta1), "0 <= x < 1");
-  rule(adam_beta2 >= 0 && adam_beta2 < 1, "adam_beta2", number(adam_beta2), "0 <= x < 1");
-  rule(adam_eps > 0, "adam_eps", number(adam_eps), "> 0");
-  rule(grad_clip_norm >= 0, "grad_clip_norm", number(grad_clip_norm), ">= 0 (0 disables)");
+  rule(lr > 0, "lr", number_text(lr), "> 0");
+  rule(weight_decay >= 0, "weight_decay", number_text(weight_decay), ">= 0");
+  rule(adam_beta1 >= 0 && adam_beta1 < 1, "adam_beta1", number_text(adam_beta1), "0 <= x < 1");
+  rule(adam_beta2 >= 0 && adam_beta2 < 1, "adam_beta2", number_text(adam_beta2), "0 <= x < 1");
+  rule(adam_eps > 0, "adam_eps", number_text(adam_eps), "> 0");
+  rule(grad_clip_norm >= 0, "grad_clip_norm", number_text(grad_clip_norm), ">= 0 (0 disables)");
   rule(device == "auto" || device == "cpu" || device == "cuda" || device.rfind("cuda:", 0) == 0, "device",
        "\"" + device + "\"", "one of \"auto\", \"cpu\", \"cuda\", \"cuda:N\"");
   rule(checkpoint_every_steps >= 0, "checkpoint_every_steps", std::to_string(checkpoint_every_steps), ">= 0");
@@ -79,9 +71,9 @@ void TrainingOptions::validate() const {
     rule(!init.checkpoint.empty(), "init.checkpoint", "\"\"", "non-empty when init.from = \"sfvo\"");
   }
   rule(scheduler.warmup_steps >= 0, "scheduler.warmup_steps", std::to_string(scheduler.warmup_steps), ">= 0");
-  rule(scheduler.min_lr >= 0 && scheduler.min_lr <= lr, "scheduler.min_lr", number(scheduler.min_lr), "0 <= x <= lr");
+  rule(scheduler.min_lr >= 0 && scheduler.min_lr <= lr, "scheduler.min_lr", number_text(scheduler.min_lr), "0 <= x <= lr");
   rule(scheduler.step_size_steps > 0, "scheduler.step_size_steps", std::to_string(scheduler.step_size_steps), "> 0");
-  rule(scheduler.gamma > 0 && scheduler.gamma <= 1, "scheduler.gamma", number(scheduler.gamma), "0 < x <= 1");
+  rule(scheduler.gamma > 0 && scheduler.gamma <= 1, "scheduler.gamma", number_text(scheduler.gamma), "0 < x <= 1");
   if (!problems.empty()) throw std::invalid_argument(problems);
 }
 

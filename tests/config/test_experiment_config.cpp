@@ -65,6 +65,25 @@ TEST_CASE("validation reports every problem of every section at once", "[config]
                                   "training.scheduler.min_lr = 0 violates 0 <= x <= lr; solver.iterations = 0 violates > 0"));
 }
 
+TEST_CASE("validation names nested keys as the config spells them, with their values", "[config][experiment]") {
+  const std::string path = write_config(
+      R"({"data": {"samples": {"stride": 0, "brightness": 1.5}}, "model": {"flow": {"feature_channels": 6}},)"
+      R"( "solver": {"relative_damping": 1.5}, "loss": {"weight_epsilon": 0}})");
+  try {
+    load_experiment_config(path);
+    FAIL("expected a validation error");
+  } catch (const std::exception& e) {
+    const std::string message = e.what();
+    INFO(message);
+    CHECK_THAT(message, Contains("data.samples.stride = 0 violates >= 1"));
+    CHECK_THAT(message, Contains("data.samples.brightness = 1.5 violates"));
+    CHECK_THAT(message, Contains("model.flow.feature_channels = 6 violates > 0 and divisible by 4"));
+    CHECK_THAT(message, Contains("solver.relative_damping = 1.5 violates 0 <= x < 1"));
+    CHECK_THAT(message, Contains("loss.weight_epsilon = 0 violates > 0"));
+    CHECK_THAT(message, !Contains("SampleOptions") && !Contains("UniMatchOptions") && !Contains("000000"));
+  }
+}
+
 TEST_CASE("an init source without its path is a validation problem", "[config][experiment]") {
   const std::string path = write_config(R"({"training": {"init": {"from": "unimatch", "unimatch_flow": "f.pth"}}})");
   CHECK_THROWS_WITH(load_experiment_config(path),

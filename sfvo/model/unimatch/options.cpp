@@ -15,10 +15,10 @@ Task task_from_string(const std::string& name) {
   throw InputError("expected task 'flow' or 'stereo', got '" + name + "'");
 }
 
-void UniMatchOptions::validate() const {
+void UniMatchOptions::validate(const std::string& key_prefix) const {
   std::vector<std::string> problems;
   auto rule = [&](bool ok, const char* field, int64_t value, const char* what) {
-    if (!ok) problems.push_back(std::string("UniMatchOptions.") + field + " = " + std::to_string(value) + " violates " + what);
+    if (!ok) problems.push_back(key_prefix + field + " = " + std::to_string(value) + " violates " + what);
   };
   rule(feature_channels > 0 && feature_channels % 4 == 0, "feature_channels", feature_channels,
        "> 0 and divisible by 4 (sine position encoding)");

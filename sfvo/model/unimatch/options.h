@@ -35,8 +35,9 @@ struct UniMatchOptions {
   /// Image sizes must be multiples of this: 1/8 resolution split into attn_splits windows.
   int64_t size_divisor() const { return upsample_factor * attn_splits; }
 
-  /// Throws InputError listing every violated rule ("UniMatchOptions.num_head = 2 violates == 1").
-  void validate() const;
+  /// Throws InputError listing every violated rule, each field named after key_prefix
+  /// ("UniMatchOptions.num_head = 2 violates == 1"; the config passes "model.flow." and so on).
+  void validate(const std::string& key_prefix = "UniMatchOptions.") const;
 };
 
 }  // namespace sfvo::unimatch
