@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
       ("min-weight-mass", "a frame whose mean confidence is below this keeps the previous motion (0: never)",
        cxxopts::value<double>()->default_value("0.005"))
       ("scale", "classic: working resolution (0: auto, width <= 700 px)", cxxopts::value<double>()->default_value("0"))
-      ("max-points", "correspondences per direction (0: all valid pixels)", cxxopts::value<int64_t>()->default_value("6000"))
+      ("max-points", "classic and gt: correspondences per direction (0: all valid pixels)", cxxopts::value<int64_t>()->default_value("6000"))
       ("save-confidence", "folder for confidence overlays (PNG per frame)", cxxopts::value<std::string>()->default_value(""))
       ("timing", "per-frame stage timings (CSV)", cxxopts::value<std::string>()->default_value(""))
       ("covariance", "per-frame 6x6 pose covariance (21 upper-triangle values)", cxxopts::value<std::string>()->default_value(""))

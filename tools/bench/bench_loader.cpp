@@ -21,8 +21,10 @@ int run_loader(int argc, char** argv) {
       ("batch-size", "batch size", cxxopts::value<int>()->default_value("4"))
       ("width", "sample width (0: image width rounded to 32)", cxxopts::value<int>()->default_value("0"))
       ("height", "sample height (0: image height rounded to 32)", cxxopts::value<int>()->default_value("0"))
-      ("augment", "photometric augmentation");
+      ("augment", "photometric augmentation")
+      ("h,help", "usage");
   const auto args = cli.parse(argc, argv);
+  if (printed_help(cli, args)) return 0;
   if (!args.count("root")) throw InputError("--root: expected a dataset root, got none");
   std::shared_ptr<const dataset::StereoSequence> sequence =
       dataset::open_sequence(args["dataset"].as<std::string>(), args["root"].as<std::string>(),

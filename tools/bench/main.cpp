@@ -23,15 +23,20 @@ int main(int argc, char** argv) {
       {"precision", sfvo::bench::run_precision},
 #endif
   };
-  auto usage = [&] {
-    std::fprintf(stderr, "usage: sfvo_bench <benchmark> [--help]; benchmarks:");
-    for (const auto& entry : benchmarks) std::fprintf(stderr, " %s", entry.first.c_str());
-    std::fprintf(stderr, "\n");
-    return 2;
+  auto usage = [&](FILE* stream) {
+    std::fprintf(stream, "usage: sfvo_bench <benchmark> [--help]; benchmarks:");
+    for (const auto& entry : benchmarks) std::fprintf(stream, " %s", entry.first.c_str());
+    std::fprintf(stream, "\n");
   };
-  if (argc < 2) return usage();
-  const auto found = benchmarks.find(argv[1]);
-  if (found == benchmarks.end()) return usage();
+  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    usage(stdout);
+    return 0;
+  }
+  const auto found = argc < 2 ? benchmarks.end() : benchmarks.find(argv[1]);
+  if (found == benchmarks.end()) {
+    usage(stderr);
+    return 2;
+  }
   // The figures are those of the programs, which all run under run_main (its heap setting included).
   return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_bench",
                                                         [&] { return found->second(argc - 1, argv + 1); });
