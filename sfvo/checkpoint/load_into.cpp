@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "sfvo/core/error.h"
+#include "sfvo/core/finite_check.h"
 
 namespace sfvo::checkpoint {
 namespace {
@@ -60,14 +61,8 @@ LoadReport load_into(torch::nn::Module& module, const StateDict& state, const st
       report.mismatched.push_back(name + ": expected " + describe(target) + ", got " + describe(*found));
       continue;
     }
-    // A damaged download can decode to NaN or inf weights; buffers may hold -inf by design.
-    if (parameters.count(name) && found->is_floating_point()) {
-      const int64_t bad = (~torch::isfinite(*found)).sum().item<int64_t>();
-      if (bad > 0) {
-        throw_input_error(source, name + ": expected finite values, got " + std::to_string(bad) + " of " +
-                                      std::to_string(found->numel()) + " NaN or inf");
-      }
-    }
+    // Buffers may hold -inf by design (masks); parameters never do.
+    if (parameters.count(name)) require_finite(source, name, *found);
     copies.emplace_back(target, found);
     report.loaded.push_back(name);
   }

@@ -4,6 +4,7 @@ sfvo_add_library(sfvo_core
     cuda_graph.cpp
     cuda_math.cpp
     error.cpp
+    finite_check.cpp
     heap_reuse.cpp
     npy.cpp
     timer.cpp

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "sfvo/core/error.h"
+#include "sfvo/core/finite_check.h"
 #include "sfvo/core/zip_checksums.h"
 #include "sfvo/solver/pnp.h"
 
@@ -143,15 +144,8 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
       }
     }
   }
-  // A damaged file can decode to NaN or inf weights, which every pose would inherit.
   for (const auto& parameter : model.module.named_parameters(/*recurse=*/false)) {
-    const auto& value = parameter.value;
-    if (!value.is_floating_point()) continue;
-    const int64_t bad = (~torch::isfinite(value)).sum().item<int64_t>();
-    if (bad > 0) {
-      throw_input_error(path, 0, "finite weights in " + parameter.name,
-                        std::to_string(bad) + " of " + std::to_string(value.numel()) + " NaN or inf (a damaged file?)");
-    }
+    require_finite(path, parameter.name, parameter.value, "a damaged file?");
   }
   model.module.to(device);
   return model;

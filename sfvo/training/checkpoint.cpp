@@ -11,6 +11,7 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/exported_names.h"
+#include "sfvo/core/finite_check.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/core/zip_checksums.h"
 
@@ -162,16 +163,8 @@ Reader read_entries(const std::string& path) {
   return read_entries_after_crc_check(path);
 }
 
-// A damaged file can decode to NaN or inf weights, which would reach every loss and pose; the
-// trainer skips non-finite steps, so a checkpoint it wrote never holds them.
-void require_finite(const std::string& path, const std::string& key, const torch::Tensor& value) {
-  if (!value.is_floating_point()) return;
-  const int64_t bad = (~torch::isfinite(value)).sum().item<int64_t>();
-  if (bad > 0) {
-    throw_input_error(path, key + ": expected finite values, got " + std::to_string(bad) + " of " +
-                                std::to_string(value.numel()) + " NaN or inf (a damaged file, or a run that diverged)");
-  }
-}
+// The trainer skips non-finite steps, so a checkpoint it wrote never holds NaN or inf.
+const char* const kNonFiniteCause = "a damaged file, or a run that diverged";
 
 // Checks every model entry before anything is copied, so a bad file leaves the module untouched.
 void restore_model(const Reader& reader, torch::nn::Module& module, const std::vector<std::string>& prefixes = {}) {
@@ -191,7 +184,7 @@ void restore_model(const Reader& reader, torch::nn::Module& module, const std::v
     const std::string key = "model/" + name;
     expected.insert(key);
     const torch::Tensor& stored = reader.tensor_like(key, value);
-    if (parameter) require_finite(reader.path, key, stored);
+    if (parameter) require_finite(reader.path, key, stored, kNonFiniteCause);
     copies.emplace_back(value, &stored);
   };
   for (const auto& item : module.named_parameters(true)) expect(item.key(), item.value(), true);
@@ -327,8 +320,8 @@ TrainingProgress load_checkpoint(const std::string& path, torch::nn::Module& mod
       Pending p{item.value(), reader.integer(prefix + "step"), {}, {}, {}};
       p.exp_avg = reader.tensor_like(prefix + "exp_avg", item.value());
       p.exp_avg_sq = reader.tensor_like(prefix + "exp_avg_sq", item.value());
-      require_finite(path, prefix + "exp_avg", p.exp_avg);
-      require_finite(path, prefix + "exp_avg_sq", p.exp_avg_sq);
+      require_finite(path, prefix + "exp_avg", p.exp_avg, kNonFiniteCause);
+      require_finite(path, prefix + "exp_avg_sq", p.exp_avg_sq, kNonFiniteCause);
       if (reader.entries.tensors.count(prefix + "max_exp_avg_sq")) {
         p.max_exp_avg_sq = reader.tensor_like(prefix + "max_exp_avg_sq", item.value());
       }

@@ -7,4 +7,5 @@ sfvo_add_test(test_core
     test_cuda_graph.cpp
     test_zip_checksums.cpp
     test_median.cpp
+    test_finite_check.cpp
   DEPS sfvo::core)

@@ -275,8 +275,8 @@ TEST_CASE("the inference loader refuses an export with NaN weights and names the
   altered.save(bad);
   CHECK_THROWS_AS(sfvo::pipeline::load_sfvo_model(bad, torch::kCPU), sfvo::InputError);
   CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(bad, torch::kCPU),
-                    Catch::Contains(bad) && Catch::Contains("finite weights in " + first.name) &&
-                        Catch::Contains("got 1 of " + std::to_string(first.value.numel()) + " NaN or inf"));
+                    Catch::Contains(bad) && Catch::Contains(first.name + ": expected finite values, got 1 of " +
+                                                                   std::to_string(first.value.numel()) + " NaN or inf"));
 }
 
 TEST_CASE("the runtime solves pair_problem with the traced solver's options to the traced pair's pose",
