@@ -10,7 +10,8 @@ check_help() {  # check_help NAME COMMAND...
   for flag in --help -h; do
     "$@" "$flag" >"$tmp/out" 2>"$tmp/err"; local code=$?
     [ "$code" = 0 ] || fail "$name $flag: exit $code ($(head -c 300 "$tmp/err"))"
-    grep -q -- "--" "$tmp/out" || fail "$name $flag: no flags in the usage on stdout: $(head -c 300 "$tmp/out")"
+    grep -q "^Usage:" "$tmp/out" && grep -q -- "-h, --help" "$tmp/out" ||
+      fail "$name $flag: no usage with its flags on stdout: $(head -c 300 "$tmp/out")"
   done
 }
 [ $# -gt 0 ] || fail "no programs given"

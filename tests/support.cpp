@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -58,6 +59,12 @@ bool cuda_or_skip() {
   if (torch::cuda::is_available()) return true;
   WARN("skipped: no CUDA device visible");
   return false;
+}
+
+void skip_without_dependency(const std::string& why) {
+  const char* strict = std::getenv("SFVO_TESTS_REQUIRE_ALL");
+  if (strict != nullptr && std::string(strict) == "1") FAIL("SFVO_TESTS_REQUIRE_ALL=1 but " << why);
+  WARN("skipped: " << why);
 }
 
 double relative_error(const torch::Tensor& a, const torch::Tensor& b) {

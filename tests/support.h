@@ -15,6 +15,12 @@ std::string make_temp_dir(const std::string& prefix);
 /// True when CUDA tests can run; otherwise logs why they are skipped.
 bool cuda_or_skip();
 
+/// For a test whose optional dependency (Gloo, python3-torch) this build lacks: a warning, so that
+/// other builds (the GPU machine's) still pass; but a failure under SFVO_TESTS_REQUIRE_ALL=1, which
+/// tools/test.sh sets because tools/install_deps.sh installs them all and a skip there hides breakage.
+/// The caller returns after it.
+void skip_without_dependency(const std::string& why);
+
 /// float64 on the CPU, the precision of reference computations.
 inline const torch::TensorOptions kF64 = torch::TensorOptions().dtype(torch::kFloat64);
 

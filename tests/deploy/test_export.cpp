@@ -148,7 +148,7 @@ TEST_CASE("a network set to the fused solve exports the traceable tensor path", 
 
 TEST_CASE("Python's torch.jit.load runs an exported model to the same poses", "[deploy][export][python]") {
 #ifndef SFVO_PYTHON_TORCH
-  WARN("skipped: no python3 with torch at configure time (apt-get install python3-torch)");
+  sfvo::test::skip_without_dependency("no python3 with torch at configure time (apt-get install python3-torch)");
 #else
   auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
   const std::string path = export_to_file(net, "model.pt");

@@ -44,6 +44,18 @@ TEST_CASE("Umeyama returns a proper rotation for mirrored points", "[eval][umeya
   const auto fit = umeyama_alignment(source, target, false);
   CHECK(fit.R.determinant() == Approx(1.0).epsilon(1e-12));
   CHECK((fit.R.transpose() * fit.R - Eigen::Matrix3d::Identity()).norm() < 1e-12);
+  // Points on the axes at +-1, +-5, +-3 mirrored in z: the cross-covariance is diag(1/3, 25/3, -3),
+  // and of the proper rotations the half turn about y, diag(-1, 1, -1), fits best (it gives up x,
+  // the axis of least spread): trace(R^T Sigma) = 11, against 17/3 for the identity.
+  Eigen::Matrix3Xd axes(3, 6);
+  axes << 1, -1, 0, 0, 0, 0,  //
+      0, 0, 5, -5, 0, 0,      //
+      0, 0, 0, 0, 3, -3;
+  Eigen::Matrix3Xd mirrored = axes;
+  mirrored.row(2) *= -1.0;
+  const auto half_turn = umeyama_alignment(axes, mirrored, false);
+  CHECK((half_turn.R - Eigen::Vector3d(-1.0, 1.0, -1.0).asDiagonal().toDenseMatrix()).norm() < 1e-12);
+  CHECK(half_turn.t.norm() < 1e-12);
 }
 
 TEST_CASE("Umeyama on collinear or too few points is an input error", "[eval][umeyama]") {

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 
 #include "sfvo/loss/confidence_loss.h"
 #include "tests/support.h"
@@ -40,12 +41,18 @@ TEST_CASE("the translation confidence loss weighs each implicit translation's er
   const torch::Tensor t_gt = torch::tensor({0.0, 0.0, 1.0}, kF64).view({1, 3});
   const double loss = confidence_translation_loss(w, torch::ones_like(w), X_src, X_tgt, rz90(), t_gt).item<double>();
   CHECK(loss == Approx(std::log(2.0)).epsilon(1e-7));
-  // Masking the third correspondence leaves wbar = (0.5, 0.5): log(1 + 1).
-  const torch::Tensor mask = torch::tensor({1.0, 1.0, 0.0}, kF64).view({1, 3});
+  // Masking the second correspondence leaves wbar = (1/3, 0, 2/3): log(1 + 2/3), where ignoring the
+  // mask gives log 2. A NaN behind the mask must not leak into the loss.
+  const torch::Tensor mask = torch::tensor({1.0, 0.0, 1.0}, kF64).view({1, 3});
   CHECK(confidence_translation_loss(w, mask, X_src, X_tgt, rz90(), t_gt).item<double>() ==
-        Approx(std::log(2.0)).epsilon(1e-7));
+        Approx(std::log(5.0 / 3.0)).epsilon(1e-7));
+  const torch::Tensor X_tgt_nan = X_tgt.clone();
+  X_tgt_nan[0][1][2] = std::numeric_limits<double>::quiet_NaN();
+  CHECK(confidence_translation_loss(w, mask, X_src, X_tgt_nan, rz90(), t_gt).item<double>() ==
+        Approx(std::log(5.0 / 3.0)).epsilon(1e-7));
   const torch::Tensor w2 = torch::tensor({3.0, 1.0, 0.0}, kF64).view({1, 3});
-  CHECK(confidence_translation_loss(w2, mask, X_src, X_tgt, rz90(), t_gt).item<double>() ==
+  const torch::Tensor mask2 = torch::tensor({1.0, 1.0, 0.0}, kF64).view({1, 3});
+  CHECK(confidence_translation_loss(w2, mask2, X_src, X_tgt, rz90(), t_gt).item<double>() ==
         Approx(std::log(1.5)).epsilon(1e-7));
 }
 
@@ -61,6 +68,10 @@ TEST_CASE("the rotation confidence loss weighs the angle by which R_gt misses ea
   CHECK(confidence_rotation_loss(w, torch::ones_like(w), a, c, rz90()).item<double>() ==
         Approx(expected).epsilon(1e-7));
   CHECK(expected == Approx(0.5892).epsilon(1e-3));
+  // Masking the third pair: wbar = (2/3, 1/3, 0).
+  const torch::Tensor mask = torch::tensor({1.0, 1.0, 0.0}, kF64).view({1, 3});
+  CHECK(confidence_rotation_loss(w, mask, a, c, rz90()).item<double>() ==
+        Approx(2.0 / 3.0 * std::acos(1 - 1e-7) + M_PI / 6).epsilon(1e-7));
 }
 
 TEST_CASE("confidence losses are finite with finite gradients for empty masks and all-zero weights",
@@ -86,6 +97,15 @@ TEST_CASE("confidence losses are finite with finite gradients for empty masks an
     CHECK(finite(w.grad()));
     CHECK(finite(X.grad()));
     CHECK(finite(a_grad.grad()));
+    if (empty_mask) {
+      // Nothing is left to weigh: every term is 0 and no weight gets a gradient (a loss that ignored
+      // the mask would give the rotation term's clamp floor, 4.5e-4 rad, here).
+      CHECK(std::abs(total.item<double>()) < 1e-12);
+      CHECK(w.grad().abs().max().item<double>() == 0.0);
+    } else {
+      // All-zero weights: only the reference term, ReLU(0.15 - 0), is left.
+      CHECK(total.item<double>() == Approx(0.15).epsilon(1e-9));
+    }
   }
 }
 

@@ -124,11 +124,11 @@ TEST_CASE("points at infinity and NaN observations are ignored, not propagated",
   auto w = data.problem.backward.translation_weights.clone();
   w.index_put_({0, 4}, inf);
   data.problem.backward.translation_weights = w;
-  sfvo::PnpOptions options;
-  options.iterations = 40;
   const auto solution = solve_and_check_finite(data.problem);
   CHECK(solution.valid.item<bool>());
   CHECK(rotation_error_deg(solution.R_next_cur, data.R_true).item<double>() < 1e-3);
+  // The inf translation weight is dropped, not allowed to take over the translation step.
+  CHECK(translation_error_m(solution.t_next_cur, data.t_true).item<double>() < 1e-3);
 }
 
 TEST_CASE("finite points whose products overflow float32 give an invalid finite solution, no exception",

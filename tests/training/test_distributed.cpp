@@ -74,7 +74,7 @@ std::map<std::string, torch::Tensor> read_params(const std::string& path) {
 TEST_CASE("two Gloo ranks on loopback end with the parameters of one process on the combined batch",
           "[training][distributed]") {
   if (!Distributed::has_gloo()) {
-    WARN("skipped: this build has no Gloo backend");
+    sfvo::test::skip_without_dependency("this build has no Gloo backend (apt-get install libgloo-dev)");
     return;
   }
   const std::string dir = sfvo::test::make_temp_dir("ddp");

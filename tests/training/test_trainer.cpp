@@ -1,7 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <vector>
 
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/training/checkpoint.h"
@@ -115,10 +118,28 @@ TEST_CASE("a non-finite loss skips its step and leaves the weights unchanged", "
   TinyModel model;
   TinyStream stream(5, 8, 3);
   stream.poison_iterations = {3, 4};
+  // The weights as each batch is drawn, i.e. after the previous iteration's step (or skip).
+  std::map<int64_t, std::vector<torch::Tensor>> weights_before;
+  stream.on_next = [&](int64_t iteration) {
+    for (const auto& p : model.module().parameters()) weights_before[iteration].push_back(p.detach().clone());
+  };
   auto task = make_training_task(model, stream);
   Trainer trainer(options, "{}");
   const TrainResult result = trainer.fit(*task);
   REQUIRE(result.status == TrainStatus::kCompleted);
+  // Skipped iterations 3 and 4 changed no weight (no optimizer step, so neither momentum nor weight
+  // decay moved them); the steps around them did.
+  auto same = [&](int64_t a, int64_t b) {
+    for (size_t i = 0; i < weights_before[a].size(); ++i) {
+      if (!torch::equal(weights_before[a][i], weights_before[b][i])) return false;
+    }
+    return true;
+  };
+  REQUIRE(weights_before.count(6));
+  CHECK(same(3, 4));
+  CHECK(same(3, 5));
+  CHECK_FALSE(same(2, 3));
+  CHECK_FALSE(same(5, 6));
   CHECK(result.iterations == 15);
   CHECK(result.steps == 13);
   const auto& h = trainer.history();
@@ -248,7 +269,12 @@ TEST_CASE("the learning rate warms up linearly then follows its schedule", "[tra
   CHECK(schedule.at(0) == Approx(1e-5));
   CHECK(schedule.at(9) == Approx(1e-4));
   CHECK(schedule.at(10) == Approx(1e-4));
+  CHECK(schedule.at(4) == Approx(5e-5));  // the warm-up's middle: linear, not a jump
   CHECK(schedule.at(60) == Approx(0.5 * (1e-4 + 1e-5)));
+  // A quarter into the decay the cosine is at min + (lr - min)(1 + cos(pi/4))/2 = 8.682e-5, where a
+  // linear decay would be at 7.75e-5.
+  CHECK(schedule.at(35) == Approx(1e-5 + 4.5e-5 * (1.0 + std::sqrt(0.5))).epsilon(1e-9));
+  CHECK(schedule.at(35) == Approx(8.682e-5).epsilon(1e-4));
   CHECK(schedule.at(110) == Approx(1e-5));
   SchedulerOptions step;
   step.type = SchedulerType::kStep;

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include <csignal>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <set>
@@ -69,6 +70,7 @@ class TinyStream : public training::BatchStream<TinyBatch> {
   std::optional<TinyBatch> next() override {
     if (batch_ >= batches_) return std::nullopt;
     const int64_t iteration = epoch_ * batches_ + batch_;
+    if (on_next) on_next(iteration);
     auto generator = at::detail::createCPUGenerator(static_cast<uint64_t>(seed_ * 1000003 + epoch_ * 1009 + batch_));
     const torch::Tensor x = torch::randn({global_batch_, 4}, generator);  // [B, 4]
     const torch::Tensor w = torch::tensor({0.5f, -1.0f, 2.0f, 0.25f}).view({4, 1});
@@ -86,6 +88,7 @@ class TinyStream : public training::BatchStream<TinyBatch> {
   std::set<int64_t> poison_iterations;  ///< these iterations' loss is NaN
   int64_t sigint_at_iteration = -1;     ///< raise SIGINT while handing out this iteration's batch
   int64_t stop_at_iteration = -1;       ///< request_stop() likewise
+  std::function<void(int64_t)> on_next;  ///< called with the iteration before its batch is made
 
  private:
   int64_t batches_, global_batch_, seed_;
