@@ -10,6 +10,7 @@ packages=(
   opencv-doc
   libgloo-dev
   python3-torch  # the export test loads exported models with Python's torch.jit.load
+  python3-numpy  # the sfvo_match test reads its .npy, .flo and .pfm outputs against the fixtures
 )
 missing=()
 for p in "${packages[@]}"; do

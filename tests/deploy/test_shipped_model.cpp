@@ -61,7 +61,16 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   // Measured on this pair: 0.22 (the shipped model of session 5), 0.94 (session 3's), 5.08 (the
   // untrained network of its config, exported the same way).
   CHECK(epe < 0.5);
-  CHECK(torch::isfinite(out[1].toTensor()).all().item<bool>());
+  // The pose, against standing still (the warm start it was given): the pair moves about 0.8 m.
+  const auto t = out[1].toTensor().to(torch::kFloat64).view({3});
+  const auto t_true = batch.T_next_cur[0].slice(0, 0, 3).select(1, 3);
+  const double error_m = (t - t_true).norm().item<double>();
+  const double motion_m = t_true.norm().item<double>();
+  CAPTURE(t, t_true, error_m, motion_m);
+  // Measured: 0.278 m off a 0.775 m motion (the model's held-out median is 0.27-0.38 m); a broken
+  // pose path that returns its warm start is off by the whole motion.
+  CHECK(motion_m > 0.5);
+  CHECK(error_m < 0.5 * motion_m);
 }
 
 TEST_CASE("the shipped model computes what its network computes, and exports again to the same", "[deploy][shipped]") {

@@ -1,6 +1,8 @@
 // The per-epoch odometry validation: its metrics, and a degenerate estimate that must not stop a run.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/experiment/odometry_validator.h"
 #include "tests/dataset/synth_fixture.h"
@@ -17,6 +19,14 @@ bool has(const sfvo::training::ValidationMetrics& metrics, const std::string& na
     if (key == name) return true;
   }
   return false;
+}
+
+double value_of(const sfvo::training::ValidationMetrics& metrics, const std::string& name) {
+  for (const auto& [key, value] : metrics) {
+    if (key == name) return value;
+  }
+  FAIL("no metric " << name);
+  return 0.0;
 }
 
 }  // namespace
@@ -56,4 +66,14 @@ TEST_CASE("the validator reports per-sequence and mean ATE and RPE of a working 
     CAPTURE(name);
     CHECK(has(metrics, name));
   }
+  // Real numbers, not placeholders: an untrained network misses a moving camera by a positive,
+  // finite amount, and with one sequence the mean is that sequence's figure.
+  for (const auto& [key, value] : metrics) {
+    CAPTURE(key, value);
+    CHECK(std::isfinite(value));
+    CHECK(value >= 0.0);
+  }
+  CHECK(value_of(metrics, "kitti/00/ate_m") > 0.0);
+  CHECK(value_of(metrics, "kitti/00/rpe_trans_m") > 0.0);
+  CHECK(value_of(metrics, "ate_m") == value_of(metrics, "kitti/00/ate_m"));
 }

@@ -77,6 +77,11 @@ TEST_CASE("se3 exp and log are inverse, and composing with the inverse gives the
   CHECK(max_abs_diff(sfvo::se3_compose(T, sfvo::se3_inverse(T)), identity) < 1e-12);
   const auto small = torch::tensor({{0.1, -0.2, 0.3, 1e-9, -2e-9, 1e-9}}, torch::kFloat64);
   CHECK(max_abs_diff(sfvo::se3_log(sfvo::se3_exp(small)), small) < 1e-12);
+  // By hand: a quarter turn about z with rho = e_x moves along V(phi) e_x = (2/pi)(1, 1, 0); a
+  // round trip alone would not catch V(-phi) (which gives (2/pi)(1, -1, 0)) in both directions.
+  const auto quarter = sfvo::se3_exp(torch::tensor({{1.0, 0.0, 0.0, 0.0, 0.0, M_PI / 2}}, torch::kFloat64));
+  const auto t = quarter[0].slice(0, 0, 3).select(1, 3);
+  CHECK(max_abs_diff(t, torch::tensor({2.0 / M_PI, 2.0 / M_PI, 0.0}, torch::kFloat64)) < 1e-12);
 }
 
 TEST_CASE("poses compose by their frames: T_a_b * T_b_c maps points of c into a", "[geometry][se3]") {

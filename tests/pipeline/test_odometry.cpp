@@ -77,8 +77,9 @@ TEST_CASE("classic correspondences track a textured synthetic sequence with boun
   // error 0.147 m (0.6 %).
   CHECK(e.summary.healthy_frames == 30);
   CHECK(e.path_m > 20.0);
-  CHECK(e.rmse_m < 0.01 * e.path_m);
-  CHECK(e.max_m < 0.02 * e.path_m);
+  // Twice the measured errors (the bounds were 1 % and 2 % of the path, five times them).
+  CHECK(e.rmse_m < 0.004 * e.path_m);
+  CHECK(e.max_m < 0.012 * e.path_m);
 }
 
 namespace {
