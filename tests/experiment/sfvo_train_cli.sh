@@ -26,7 +26,7 @@ expect_code 0 "${small[@]}" --set training.epochs=1
 for f in checkpoint.pt config.json train_log.jsonl loss.png; do [ -s "$tmp/run/$f" ] || fail "missing run/$f"; done
 [ "$(grep -c '"type":"train"' "$tmp/run/train_log.jsonl")" = 2 ] || fail "expected 2 steps in epoch 1"
 grep -q '"type":"validation"' "$tmp/run/train_log.jsonl" || fail "no validation record"
-grep -q '"ate_m"' "$tmp/run/train_log.jsonl" || fail "validation without ATE"
+grep -Eq '"ate_m":[0-9][0-9.eE+-]*[,}]' "$tmp/run/train_log.jsonl" || fail "validation without a numeric ATE"
 grep -q '"num_transformer_layers": 1' "$tmp/run/config.json" || fail "resolved config lacks the override"
 grep -q "warning" "$tmp/stderr" && fail "a rendered sequence gave a warning: $(cat "$tmp/stderr")"
 
@@ -53,6 +53,7 @@ totals() { grep -o '"type":"train".*"total":[^,]*' "$1" | sed 's/.*"total"://'; 
 "$infer" --model "$tmp/model.pt" --dataset kitti-color --root "$tmp/data" --sequence 00 --out "$tmp/traj.txt" \
   --health "$tmp/health.csv" --save-confidence "$tmp/conf" --no-progress >"$tmp/infer.out" 2>&1 || fail "sfvo_infer: $(cat "$tmp/infer.out")"
 [ "$(wc -l <"$tmp/traj.txt")" = 5 ] || fail "expected 5 poses from sfvo_infer"
+grep -qiE "nan|inf" "$tmp/traj.txt" && fail "non-finite poses from sfvo_infer: $(cat "$tmp/traj.txt")"
 [ -s "$tmp/conf/000000.png" ] || fail "no confidence overlay"
 
 # The stripped checkpoint (weights and config only) is under half the size, exports the same model

@@ -1,6 +1,8 @@
 // End-to-end training on a tiny synthetic sequence, through the same entry point as sfvo_train.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -89,7 +91,9 @@ TEST_CASE("a short CPU training run lowers the loss and the pose error on its tr
   }
   // The epoch-end validation ran the odometry over the sequence and logged its metrics.
   REQUIRE(log.validations.size() == 1);
-  CHECK(log.validations[0]["metrics"]["ate_m"].get<double>() >= 0.0);
+  const double ate_m = log.validations[0]["metrics"]["ate_m"].get<double>();
+  CHECK(std::isfinite(ate_m));
+  CHECK(ate_m > 0.0);
 }
 
 TEST_CASE("the supervised correspondence stage lowers the end-point errors against the synthetic ground truth",
