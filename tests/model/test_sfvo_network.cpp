@@ -46,6 +46,21 @@ TEST_CASE("SFVO network maps two stereo frames to 1/8 fields, four confidence ma
   // The 1/8 intrinsics keep pixel centres: cx = 63.5 at 128 columns is 7.5 at 16.
   CHECK(out.intrinsics[0][2].item<float>() == Approx(7.5f));
   CHECK(out.intrinsics[0][0].item<float>() == Approx(0.8f * 128 / 8));
+  // Each direction's points come from its own frame's disparity, Z = fx·b/d at 1/8 (a network that
+  // used frame t's disparity for both, or the full-resolution fx, would miss this).
+  const double fx_b = out.intrinsics[0][0].item<double>() * scene.inputs.baseline_m[0].item<double>();
+  const struct {
+    const sfvo::DenseDirection& direction;
+    torch::Tensor disparity;
+  } directions[] = {{out.correspondences.forward, out.disparity_t}, {out.correspondences.backward, out.disparity_t1}};
+  CHECK_FALSE(torch::allclose(out.disparity_t, out.disparity_t1));
+  for (const auto& d : directions) {
+    const auto valid = d.direction.valid.flatten().to(torch::kBool);
+    REQUIRE(valid.sum().item<int64_t>() > 0);
+    const auto Z = d.direction.points[0].select(1, 2).to(torch::kFloat64).index({valid});
+    const auto expected = fx_b / d.disparity.flatten().to(torch::kFloat64).index({valid});
+    CHECK(sfvo::test::relative_error(Z, expected) < 1e-5);
+  }
 }
 
 TEST_CASE("the depth prior gives far points rotation weight and near points translation weight", "[model][sfvo]") {
