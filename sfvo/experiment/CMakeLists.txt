@@ -2,6 +2,7 @@
 sfvo_add_library(sfvo_experiment
   SOURCES
     sfvo_task.cpp
+    confidence_collapse_watch.cpp
     odometry_validator.cpp
     train_experiment.cpp
     checkpoint_on_sequence.cpp

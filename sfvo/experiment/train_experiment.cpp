@@ -7,6 +7,7 @@
 
 #include "sfvo/dataset/data_options.h"
 #include "sfvo/dataset/sequence_check.h"
+#include "sfvo/experiment/confidence_collapse_watch.h"
 #include "sfvo/experiment/odometry_validator.h"
 #include "sfvo/experiment/sfvo_task.h"
 #include "sfvo/training/distributed.h"
@@ -78,6 +79,12 @@ training::TrainResult train_experiment(const config::ExperimentConfig& config, c
     validator = std::make_unique<OdometryValidator>(network, dataset::open_sequence_sets(config.data.validation),
                                                     options, rank, world);
   }
+  ConfidenceCollapseWatch collapse_watch(config.loss.terms.confidence.reference_margin);
+  trainer.set_step_observer([&collapse_watch](const training::StepRecord& record) {
+    for (const auto& warning : collapse_watch.observe(record)) {
+      std::fprintf(stderr, "\nsfvo_train: warning: %s\n", warning.c_str());
+    }
+  });
   return trainer.fit(*task, validator.get(), resume_from);
 }
 

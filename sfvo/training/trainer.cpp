@@ -258,6 +258,7 @@ TrainResult Trainer::fit(TrainingTask& task, Validator* validator, const std::st
       record.samples_per_s = seconds > 0 ? static_cast<double>(task.batch_size() * world) / seconds : 0.0;
       history_.push_back(record);
       if (main && (record.skipped || record.iteration % options_.log_every_steps == 0)) log->write(record);
+      if (main && step_observer_) step_observer_(record);
       if (draw) {
         std::string status = "loss " + format_number(total);
         for (const auto& [name, value] : record.terms) status += " " + name + " " + format_number(value);

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,6 +47,11 @@ class Trainer {
   /// that matches no parameter; numerical failure is reported through the result, not thrown.
   TrainResult fit(TrainingTask& task, Validator* validator = nullptr, const std::string& resume_from = "");
 
+  /// Called with each step's record (terms averaged over ranks) on the rank that writes the log,
+  /// after the step: for watches that warn about a run going wrong.
+  using StepObserver = std::function<void(const StepRecord&)>;
+  void set_step_observer(StepObserver observer) { step_observer_ = std::move(observer); }
+
   /// The records of this run (including those before a resume), as written to the log.
   const std::vector<StepRecord>& history() const { return history_; }
   /// The device the run uses ("auto" resolved; with CUDA and several ranks, cuda:<local rank>).
@@ -58,6 +64,7 @@ class Trainer {
   std::shared_ptr<Distributed> distributed_;
   torch::Device device_;
   std::vector<StepRecord> history_;
+  StepObserver step_observer_;
 };
 
 /// The device of training.device = `name` ("auto", "cpu", "cuda", "cuda:N") for the rank with

@@ -1,6 +1,7 @@
 sfvo_add_test(test_experiment
   SOURCES
     test_train_experiment.cpp
+    test_confidence_collapse_watch.cpp
     test_odometry_validator.cpp
     test_eighth_targets.cpp
     test_confidence_study.cpp

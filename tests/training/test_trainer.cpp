@@ -125,8 +125,14 @@ TEST_CASE("a non-finite loss skips its step and leaves the weights unchanged", "
   };
   auto task = make_training_task(model, stream);
   Trainer trainer(options, "{}");
+  std::vector<StepRecord> observed;
+  trainer.set_step_observer([&](const StepRecord& record) { observed.push_back(record); });
   const TrainResult result = trainer.fit(*task);
   REQUIRE(result.status == TrainStatus::kCompleted);
+  // The observer saw every record, skipped ones included, as the history has them.
+  REQUIRE(observed.size() == 15);
+  CHECK(observed[3].skipped);
+  CHECK(observed[7].total == trainer.history()[7].total);
   // Skipped iterations 3 and 4 changed no weight (no optimizer step, so neither momentum nor weight
   // decay moved them); the steps around them did.
   auto same = [&](int64_t a, int64_t b) {
