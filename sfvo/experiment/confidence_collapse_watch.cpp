@@ -39,7 +39,7 @@ std::vector<std::string> ConfidenceCollapseWatch::observe(const training::StepRe
       warnings.push_back(what_collapsed(name) + " have collapsed to about 0: " + name + " = " + number_text(value) +
                          ", its maximum (loss.reference_margin), for " + std::to_string(run.length) +
                          " steps since step " + std::to_string(run.since_step) +
-                         "; training will not lift them again (docs/training.md, \"Reading a run's log\"). "
+                         "; in this project's runs weights that got there stayed near 0 (docs/training.md, \"Reading a run's log\"). "
                          "Checkpoints from before step " + std::to_string(run.since_step) + " are the ones to go on from");
     }
   }

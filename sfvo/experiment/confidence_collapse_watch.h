@@ -12,8 +12,9 @@ namespace sfvo::experiment {
 /// Watches the confidence reference terms of a training run (conf/<fwd|bwd>/ref_<t|r>, the mean of
 /// ReLU(margin - w)) for the collapse seen in session 14's CPU rerun: a term at its maximum, the
 /// margin, means every weight of that kind is near 0. The solver does not care about the weights'
-/// scale, so training goes on and looks normal, but the head's sigmoid is saturated and nothing
-/// lifts the weights again; sfvo_infer then keeps the previous motion on every frame.
+/// scale, so training goes on and looks normal, but the head's sigmoid is saturated and in this
+/// project's runs the weights stayed there; sfvo_infer then keeps the previous motion on frames
+/// whose weight mass falls under its threshold.
 class ConfidenceCollapseWatch {
  public:
   /// `margin`: loss.reference_margin (0 disables the reference terms, and the watch). A term counts
