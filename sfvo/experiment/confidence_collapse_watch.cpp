@@ -5,9 +5,12 @@
 namespace sfvo::experiment {
 namespace {
 
+bool ends_with(const std::string& text, const std::string& tail) {
+  return text.size() >= tail.size() && text.compare(text.size() - tail.size(), tail.size(), tail) == 0;
+}
+
 bool is_reference_term(const std::string& name) {
-  return name.rfind("conf/", 0) == 0 && (name.size() >= 6 && (name.compare(name.size() - 6, 6, "/ref_t") == 0 ||
-                                                               name.compare(name.size() - 6, 6, "/ref_r") == 0));
+  return name.rfind("conf/", 0) == 0 && (ends_with(name, "/ref_t") || ends_with(name, "/ref_r"));
 }
 
 std::string what_collapsed(const std::string& name) {
@@ -18,10 +21,9 @@ std::string what_collapsed(const std::string& name) {
 
 }  // namespace
 
+// A margin of 0 turns the reference terms off; a threshold of 0 then turns the watch off.
 ConfidenceCollapseWatch::ConfidenceCollapseWatch(double margin, int64_t patience_steps)
-    : threshold_(margin * (1.0 - 1e-3)), patience_(patience_steps < 1 ? 1 : patience_steps) {
-  if (!(margin > 0.0)) threshold_ = -1.0;
-}
+    : threshold_(margin > 0.0 ? margin * (1.0 - 1e-3) : 0.0), patience_(patience_steps < 1 ? 1 : patience_steps) {}
 
 std::vector<std::string> ConfidenceCollapseWatch::observe(const training::StepRecord& record) {
   std::vector<std::string> warnings;
