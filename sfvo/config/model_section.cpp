@@ -67,6 +67,8 @@ void read_section(JsonObject& in, model::ObjectiveOptions& out) {
                  {{"flow", loss::CorrespondenceResolution::kFlow}, {"image", loss::CorrespondenceResolution::kImage}});
   in.read("erode_mask", out.terms.correspondence.erode_mask);
   in.read("reference_margin", out.terms.confidence.reference_margin);
+  in.read_choice("reference_form", out.terms.confidence.reference_form,
+                 {{"weight", loss::ReferenceForm::kWeight}, {"log_weight", loss::ReferenceForm::kLogWeight}});
   in.read("weight_epsilon", out.terms.confidence.weight_epsilon);
   in.read("cos_clamp", out.terms.confidence.cos_clamp);
 }
@@ -80,6 +82,7 @@ Json write_section(const model::ObjectiveOptions& o) {
       o.terms.correspondence.resolution == loss::CorrespondenceResolution::kFlow ? "flow" : "image";
   j["erode_mask"] = o.terms.correspondence.erode_mask;
   j["reference_margin"] = o.terms.confidence.reference_margin;
+  j["reference_form"] = o.terms.confidence.reference_form == loss::ReferenceForm::kWeight ? "weight" : "log_weight";
   j["weight_epsilon"] = o.terms.confidence.weight_epsilon;
   j["cos_clamp"] = o.terms.confidence.cos_clamp;
   return j;

@@ -1,5 +1,7 @@
 #include "sfvo/loss/confidence_loss.h"
 
+#include <cmath>
+
 #include "sfvo/loss/masked_mean.h"
 
 namespace sfvo::loss {
@@ -44,6 +46,14 @@ torch::Tensor confidence_reference_loss(const torch::Tensor& w, const torch::Ten
   return masked_mean(torch::relu(options.reference_margin - w), mask);
 }
 
+torch::Tensor confidence_log_reference_loss(const torch::Tensor& log_w, const torch::Tensor& mask,
+                                            const ConfidenceLossOptions& options) {
+  check_weights("confidence_log_reference_loss", log_w, mask);
+  const double margin = options.reference_margin;
+  if (margin <= 0) return masked_mean(torch::zeros_like(log_w), mask);
+  return masked_mean(margin * torch::relu(std::log(margin) - log_w), mask);
+}
+
 torch::Tensor confidence_translation_loss(const torch::Tensor& w, const torch::Tensor& mask, const torch::Tensor& X_src,
                                           const torch::Tensor& X_tgt, const torch::Tensor& R_gt,
                                           const torch::Tensor& t_gt, const ConfidenceLossOptions& options) {
@@ -83,8 +93,18 @@ LossTerms confidence_loss(const ConfidenceDirection& forward, const ConfidenceDi
   for (const auto& [name, d] : {std::pair<const char*, const ConfidenceDirection&>{"fwd", forward},
                                 std::pair<const char*, const ConfidenceDirection&>{"bwd", backward}}) {
     const std::string prefix = std::string(name) + "/";
-    terms.add(prefix + "ref_t", confidence_reference_loss(d.w_translation, d.mask, options));
-    terms.add(prefix + "ref_r", confidence_reference_loss(d.w_rotation, d.mask, options));
+    if (options.reference_form == ReferenceForm::kLogWeight) {
+      TORCH_CHECK(d.log_w_translation.defined() && d.log_w_rotation.defined(),
+                  "confidence_loss: loss.reference_form = \"log_weight\" needs the log weights of direction ", name,
+                  " (ConfidenceDirection::log_w_translation, log_w_rotation), which were not given");
+      terms.add(prefix + "logref_t", confidence_log_reference_loss(d.log_w_translation, d.mask, options));
+      terms.add(prefix + "logref_r", confidence_log_reference_loss(d.log_w_rotation, d.mask, options));
+      terms.record(prefix + "ref_t", confidence_reference_loss(d.w_translation, d.mask, options).detach());
+      terms.record(prefix + "ref_r", confidence_reference_loss(d.w_rotation, d.mask, options).detach());
+    } else {
+      terms.add(prefix + "ref_t", confidence_reference_loss(d.w_translation, d.mask, options));
+      terms.add(prefix + "ref_r", confidence_reference_loss(d.w_rotation, d.mask, options));
+    }
     terms.add(prefix + "trans",
               confidence_translation_loss(d.w_translation, d.mask, d.X_src, d.X_tgt, d.R_gt, d.t_gt, options));
     terms.add(prefix + "rot", confidence_rotation_loss(d.w_rotation, d.mask, d.a, d.c, d.R_gt, options));

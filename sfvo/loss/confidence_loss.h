@@ -6,9 +6,21 @@
 
 namespace sfvo::loss {
 
+/// How L_conf^ref measures a weight's shortfall under the margin.
+enum class ReferenceForm {
+  /// The paper's: mean ReLU(margin - w). Through a saturated sigmoid its gradient is about w, so
+  /// once the weights of a kind have collapsed towards 0 nothing in the loss lifts them again.
+  kWeight,
+  /// An extension beyond the paper: mean margin·ReLU(log margin - log w), from the head's logits.
+  /// It agrees with kWeight to first order just under the margin, and its gradient per logit tends
+  /// to margin instead of 0 as the weight does.
+  kLogWeight,
+};
+
 /// Constants of the confidence losses.
 struct ConfidenceLossOptions {
   double reference_margin = 0.15;  ///< L_conf^ref pushes every weight up to at least this.
+  ReferenceForm reference_form = ReferenceForm::kWeight;
   double weight_epsilon = 1e-8;    ///< Added to sum(w) when normalising the weights.
   double cos_clamp = 1e-7;         ///< Dot products clamp to [-1 + this, 1 - this] so acos' gradient stays finite.
 };
@@ -17,6 +29,12 @@ struct ConfidenceLossOptions {
 /// collapsing to zero. Shapes: w, mask [B, N] (mask > 0 marks valid entries); returns a 0-dim tensor.
 torch::Tensor confidence_reference_loss(const torch::Tensor& w, const torch::Tensor& mask,
                                         const ConfidenceLossOptions& options = {});
+
+/// The kLogWeight form of L_conf^ref: mean over valid correspondences of margin·ReLU(log margin - log_w),
+/// log_w the log of the weights as the head computes it from its logits (log_sigmoid), so it stays
+/// finite and keeps its gradient where w itself underflows to 0. Shapes as above; a margin of 0 gives 0.
+torch::Tensor confidence_log_reference_loss(const torch::Tensor& log_w, const torch::Tensor& mask,
+                                            const ConfidenceLossOptions& options = {});
 
 /// L_conf^t = mean over the batch of log(1 + sum_i wbar_i |t_i - t_gt|), with the implicit
 /// per-correspondence translation t_i = X_tgt,i - R_gt X_src,i and wbar = w mask / (sum w mask + eps).
@@ -38,6 +56,8 @@ torch::Tensor confidence_rotation_loss(const torch::Tensor& w, const torch::Tens
 struct ConfidenceDirection {
   torch::Tensor w_translation;  ///< [B, N] weights of the translation solve
   torch::Tensor w_rotation;     ///< [B, N] weights of the rotation (Wahba) solve
+  torch::Tensor log_w_translation;  ///< [B, N] their logs from the logits; needed by ReferenceForm::kLogWeight only
+  torch::Tensor log_w_rotation;     ///< [B, N]
   torch::Tensor mask;           ///< [B, N] valid correspondences (> 0)
   torch::Tensor X_src;          ///< [B, N, 3] source-frame points from the source depth
   torch::Tensor X_tgt;          ///< [B, N, 3] target-frame points of the matched pixels from the target depth
@@ -48,7 +68,10 @@ struct ConfidenceDirection {
 };
 
 /// L_conf for both directions: per direction ref(w_translation) + ref(w_rotation) + L_conf^t + L_conf^r,
-/// summed. Terms "<dir>/ref_t", "<dir>/ref_r", "<dir>/trans", "<dir>/rot" for dir = fwd, bwd.
+/// summed. Terms "<dir>/ref_t", "<dir>/ref_r", "<dir>/trans", "<dir>/rot" for dir = fwd, bwd. Under
+/// ReferenceForm::kLogWeight the reference terms are "<dir>/logref_t" and "<dir>/logref_r", and the
+/// paper's "<dir>/ref_t", "<dir>/ref_r" are recorded beside them (logged, not in the total), so logs
+/// and the collapse watch read the same quantity under both forms.
 LossTerms confidence_loss(const ConfidenceDirection& forward, const ConfidenceDirection& backward,
                           const ConfidenceLossOptions& options = {});
 

@@ -159,21 +159,27 @@ ConfidenceMaps ConfidenceHeadImpl::forward(const FrameEvidence& frame_t, const F
   for (const auto& layer : *decoder) queries = layer->as<AttentionLayer>()->forward(queries, memory);
 
   auto maps_of = [&](const torch::Tensor& head_logits, const FrameEvidence& frame, torch::Tensor& rotation,
-                     torch::Tensor& translation) {  // logits [B, h*w, maps]
+                     torch::Tensor& translation, torch::Tensor& log_rotation,
+                     torch::Tensor& log_translation) {  // logits [B, h*w, maps]
     // Under autocast the layers above ran in 16 bits; the maps weigh the solver's sums, so float32.
     const auto logits = head_logits.to(frame.log_depth.scalar_type());
-    auto to_map = [&](const torch::Tensor& x) { return torch::sigmoid(x).view({b, 1, h, w}); };
+    auto set_map = [&](const torch::Tensor& x, torch::Tensor& map, torch::Tensor& log_map) {
+      map = torch::sigmoid(x).view({b, 1, h, w});
+      log_map = torch::log_sigmoid(x).view({b, 1, h, w});
+    };
     if (maps_ == 1) {
-      rotation = to_map(logits.select(2, 0));
+      set_map(logits.select(2, 0), rotation, log_rotation);
       return;
     }
     const auto prior = depth_prior(frame);  // [B, h*w]
-    rotation = to_map(logits.select(2, 0) + prior);
-    translation = to_map(logits.select(2, 1) - prior);
+    set_map(logits.select(2, 0) + prior, rotation, log_rotation);
+    set_map(logits.select(2, 1) - prior, translation, log_translation);
   };
   ConfidenceMaps maps;
-  maps_of(forward_out->forward(memory), frame_t, maps.rotation_forward, maps.translation_forward);
-  maps_of(backward_out->forward(queries), frame_t1, maps.rotation_backward, maps.translation_backward);
+  maps_of(forward_out->forward(memory), frame_t, maps.rotation_forward, maps.translation_forward,
+          maps.log_rotation_forward, maps.log_translation_forward);
+  maps_of(backward_out->forward(queries), frame_t1, maps.rotation_backward, maps.translation_backward,
+          maps.log_rotation_backward, maps.log_translation_backward);
   return maps;
 }
 

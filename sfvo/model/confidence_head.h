@@ -45,10 +45,14 @@ struct FrameEvidence {
 
 /// The four confidence maps W^r_f, W^t_f, W^r_b, W^t_b in (0, 1). Coupled mode has one map per
 /// direction: `rotation_*` is then the shared weight and `translation_*` is undefined.
+/// `log_*` are the maps' logs, taken from the logits (log_sigmoid): finite, and with their gradient,
+/// where a saturated map has underflowed to 0 (loss.reference_form = "log_weight" reads them).
 /// Shapes: [B, 1, h, w].
 struct ConfidenceMaps {
   torch::Tensor rotation_forward, translation_forward;
   torch::Tensor rotation_backward, translation_backward;
+  torch::Tensor log_rotation_forward, log_translation_forward;
+  torch::Tensor log_rotation_backward, log_translation_backward;
 };
 
 /// One pre-norm transformer layer: multi-head self-attention, optional cross-attention to a memory,

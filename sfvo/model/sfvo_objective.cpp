@@ -115,6 +115,18 @@ loss::ConfidenceDirection confidence_direction(const DenseDirection& direction, 
   return d;
 }
 
+namespace {
+
+// The maps' logs for loss.reference_form = "log_weight"; coupled heads share one map, as the weights do.
+void attach_log_weights(loss::ConfidenceDirection& d, const torch::Tensor& log_rotation,
+                        const torch::Tensor& log_translation) {
+  if (!log_rotation.defined()) return;
+  d.log_w_rotation = log_rotation.flatten(1);
+  d.log_w_translation = (log_translation.defined() ? log_translation : log_rotation).flatten(1);
+}
+
+}  // namespace
+
 loss::LossTerms supervised_loss(const SfvoInputs& in, const SfvoOutput& out, const torch::Tensor& T_next_cur,
                                 const loss::SfvoLossOptions& options) {
   const int64_t b = in.left_t.size(0);
@@ -135,6 +147,8 @@ loss::LossTerms supervised_loss(const SfvoInputs& in, const SfvoOutput& out, con
   inputs.confidence_backward =
       confidence_direction(corr.backward, corr.forward, out.flow_backward, maps.rotation_backward,
                            maps.translation_backward, rotation_of(T_inv), translation_of(T_inv));
+  attach_log_weights(inputs.confidence_forward, maps.log_rotation_forward, maps.log_translation_forward);
+  attach_log_weights(inputs.confidence_backward, maps.log_rotation_backward, maps.log_translation_backward);
   loss::LossTerms terms = loss::sfvo_loss(inputs, options);
   record_diagnostics(out, terms);
   return terms;
@@ -176,14 +190,26 @@ loss::LossTerms self_supervised_loss(const SfvoInputs& in, const SfvoOutput& out
 
   const auto& maps = out.confidence;
   const auto& conf = options.terms.confidence;
-  auto reference = [&](const torch::Tensor& map, const DenseDirection& d) {
-    return loss::confidence_reference_loss(map.flatten(1), d.valid.to(map.scalar_type()), conf);
+  // Named and recorded as confidence_loss names them under each loss.reference_form.
+  auto reference = [&](const std::string& direction, const std::string& kind, const torch::Tensor& map,
+                       const torch::Tensor& log_map, const DenseDirection& d) {
+    const auto mask = d.valid.to(map.scalar_type());
+    const auto paper = loss::confidence_reference_loss(map.flatten(1), mask, conf);
+    const std::string prefix = "conf/" + direction + "/";
+    if (conf.reference_form == loss::ReferenceForm::kWeight) {
+      terms.add(prefix + "ref_" + kind, paper);
+      return;
+    }
+    TORCH_CHECK(log_map.defined(), "self_supervised_loss: loss.reference_form = \"log_weight\" needs the log maps (",
+                direction, ", ", kind, "), which the network did not give");
+    terms.add(prefix + "logref_" + kind, loss::confidence_log_reference_loss(log_map.flatten(1), mask, conf));
+    terms.record(prefix + "ref_" + kind, paper.detach());
   };
-  terms.add("conf/fwd/ref_r", reference(maps.rotation_forward, out.correspondences.forward));
-  terms.add("conf/bwd/ref_r", reference(maps.rotation_backward, out.correspondences.backward));
+  reference("fwd", "r", maps.rotation_forward, maps.log_rotation_forward, out.correspondences.forward);
+  reference("bwd", "r", maps.rotation_backward, maps.log_rotation_backward, out.correspondences.backward);
   if (maps.translation_forward.defined()) {
-    terms.add("conf/fwd/ref_t", reference(maps.translation_forward, out.correspondences.forward));
-    terms.add("conf/bwd/ref_t", reference(maps.translation_backward, out.correspondences.backward));
+    reference("fwd", "t", maps.translation_forward, maps.log_translation_forward, out.correspondences.forward);
+    reference("bwd", "t", maps.translation_backward, maps.log_translation_backward, out.correspondences.backward);
   }
   record_diagnostics(out, terms);
   return terms;

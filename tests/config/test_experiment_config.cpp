@@ -28,6 +28,17 @@ TEST_CASE("an empty config resolves to every default", "[config][experiment]") {
   const Json resolved = to_json(config);
   CHECK(resolved["training"]["scheduler"]["type"] == "constant");
   CHECK(resolved["solver"]["mode"] == "decoupled");
+  CHECK(resolved["loss"]["reference_form"] == "weight");  // the paper's
+}
+
+TEST_CASE("loss.reference_form reads, writes back and names its choices", "[config][experiment]") {
+  const ExperimentConfig config = load_experiment_config(write_config("{}"), {"loss.reference_form=log_weight"});
+  CHECK(config.loss.terms.confidence.reference_form == sfvo::loss::ReferenceForm::kLogWeight);
+  CHECK(to_json(config)["loss"]["reference_form"] == "log_weight");
+  CHECK(parse_experiment_config(to_json(config), "r.json").loss.terms.confidence.reference_form ==
+        sfvo::loss::ReferenceForm::kLogWeight);
+  CHECK_THROWS_WITH(load_experiment_config(write_config(R"({"loss": {"reference_form": "logit"}})")),
+                    Contains("loss.reference_form") && Contains("logit") && Contains("log_weight"));
 }
 
 TEST_CASE("an unknown top-level section is named with the registered sections", "[config][experiment]") {

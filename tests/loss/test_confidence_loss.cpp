@@ -131,3 +131,77 @@ TEST_CASE("confidence_loss sums both directions' four terms", "[loss][confidence
   CHECK(terms.total.item<double>() == Approx(sum).epsilon(1e-14));
   CHECK_THROWS_AS(terms.term("nope"), c10::Error);
 }
+
+TEST_CASE("the log-weight reference loss is margin·mean(log(margin / w)) over the weights under the margin",
+          "[loss][confidence]") {
+  const double m = 0.15;
+  // w = m, m/e, m/e³ and 0.9: shortfalls 0, 1, 3 and none, so 0.15 · (0 + 1 + 3 + 0) / 4.
+  const torch::Tensor w = torch::tensor({m, m / std::exp(1.0), m / std::exp(3.0), 0.9}, kF64).view({1, 4});
+  CHECK(confidence_log_reference_loss(w.log(), torch::ones_like(w)).item<double>() == Approx(0.15).epsilon(1e-12));
+  const torch::Tensor last_two = torch::tensor({0.0, 0.0, 1.0, 1.0}, kF64).view({1, 4});
+  CHECK(confidence_log_reference_loss(w.log(), last_two).item<double>() == Approx(0.225).epsilon(1e-12));
+  // Just under the margin it is the paper's ReLU(m - w) to first order.
+  const torch::Tensor near = torch::full({1, 1}, m - 1e-6, kF64);
+  CHECK(confidence_log_reference_loss(near.log(), torch::ones_like(near)).item<double>() ==
+        Approx(confidence_reference_loss(near, torch::ones_like(near)).item<double>()).epsilon(1e-5));
+  ConfidenceLossOptions off;
+  off.reference_margin = 0.0;
+  CHECK(confidence_log_reference_loss(w.log(), torch::ones_like(w), off).item<double>() == 0.0);
+}
+
+TEST_CASE("through a saturated sigmoid the log-weight reference term keeps its gradient; the paper's loses it",
+          "[loss][confidence]") {
+  // Logit -30: w = 9.4e-14. The paper's term pulls the logit up by w(1-w) ≈ 1e-13, the log form by
+  // margin·(1 - w) ≈ 0.15: a collapsed head is lifted again only by the latter.
+  const torch::Tensor logit = torch::full({1, 1}, -30.0, kF64).requires_grad_(true);
+  const torch::Tensor mask = torch::ones({1, 1}, kF64);
+  confidence_reference_loss(torch::sigmoid(logit), mask).backward();
+  const double paper = logit.grad().item<double>();
+  logit.mutable_grad().zero_();
+  confidence_log_reference_loss(torch::log_sigmoid(logit), mask).backward();
+  const double log_form = logit.grad().item<double>();
+  CHECK(paper == Approx(-std::exp(-30.0)).epsilon(1e-6));
+  CHECK(log_form == Approx(-0.15).epsilon(1e-9));
+  // Float32 logit -120: the weight is exactly 0, its log is still finite and still lifts.
+  const torch::Tensor deep = torch::full({1, 1}, -120.0f).requires_grad_(true);
+  REQUIRE(torch::sigmoid(deep).item<float>() == 0.0f);
+  const auto value = confidence_log_reference_loss(torch::log_sigmoid(deep), torch::ones({1, 1}));
+  value.backward();
+  CHECK(value.item<float>() == Approx(0.15 * (120.0 + std::log(0.15))).epsilon(1e-5));
+  CHECK(deep.grad().item<float>() == Approx(-0.15).epsilon(1e-5));
+}
+
+TEST_CASE("under the log-weight form confidence_loss adds logref terms and records the paper's beside them",
+          "[loss][confidence]") {
+  ConfidenceDirection d;
+  d.w_translation = torch::tensor({0.1, 0.2}, kF64).view({1, 2});
+  d.w_rotation = torch::tensor({0.0, 1.0}, kF64).view({1, 2});
+  d.mask = torch::ones({1, 2}, kF64);
+  d.X_src = points({1, 0, 0, 0, 2, 0});
+  d.X_tgt = points({0, 1, 1, -2, 0, 3});
+  d.a = points({1, 0, 0, 1, 0, 0});
+  d.c = points({0, 0, 1, 0, 0, 1});
+  d.R_gt = rz90();
+  d.t_gt = torch::tensor({0.0, 0.0, 1.0}, kF64).view({1, 3});
+  ConfidenceLossOptions options;
+  options.reference_form = ReferenceForm::kLogWeight;
+  try {
+    confidence_loss(d, d, options);
+    FAIL("expected an error for missing log weights");
+  } catch (const c10::Error& e) {
+    CHECK_THAT(e.what(), Catch::Contains("log_weight") && Catch::Contains("log_w_translation"));
+  }
+  d.log_w_translation = d.w_translation.log();
+  d.log_w_rotation = torch::tensor({-50.0, 0.0}, kF64).view({1, 2});  // the head's log of a weight of about 0
+  const LossTerms terms = confidence_loss(d, d, options);
+  REQUIRE(terms.terms.size() == 12);
+  CHECK(terms.term("fwd/logref_t").item<double>() == Approx(0.15 * std::log(1.5) / 2).epsilon(1e-12));
+  CHECK(terms.term("bwd/logref_r").item<double>() == Approx(0.15 * (50.0 + std::log(0.15)) / 2).epsilon(1e-12));
+  CHECK(terms.term("fwd/ref_t").item<double>() == Approx(0.025));  // the paper's, as logged before
+  // The total holds the log terms and not the recorded paper ones.
+  double sum = 0.0;
+  for (const auto& [name, value] : terms.terms) {
+    if (name.find("/ref_") == std::string::npos) sum += value.item<double>();
+  }
+  CHECK(terms.total.item<double>() == Approx(sum).epsilon(1e-14));
+}

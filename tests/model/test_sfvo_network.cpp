@@ -85,6 +85,14 @@ TEST_CASE("the depth prior gives far points rotation weight and near points tran
   CHECK(t[3].item<float>() < t[1].item<float>() - 0.3f);
   CHECK(r[0].item<float>() < r[1].item<float>() - 0.3f);
   CHECK(t[0].item<float>() > t[1].item<float>() + 0.3f);
+  // The log maps (loss.reference_form = "log_weight") are the maps' logs, from the same logits.
+  for (const auto& [map, log_map] : {std::pair{maps.rotation_forward, maps.log_rotation_forward},
+                                     std::pair{maps.translation_forward, maps.log_translation_forward},
+                                     std::pair{maps.rotation_backward, maps.log_rotation_backward},
+                                     std::pair{maps.translation_backward, maps.log_translation_backward}}) {
+    REQUIRE(log_map.defined());
+    CHECK(torch::allclose(log_map, map.log(), 1e-5, 1e-6));
+  }
 }
 
 TEST_CASE("the coupled solver switch gives one confidence map per direction", "[model][sfvo]") {
@@ -95,6 +103,8 @@ TEST_CASE("the coupled solver switch gives one confidence map per direction", "[
   CHECK(out.confidence.rotation_forward.defined());
   CHECK_FALSE(out.confidence.translation_forward.defined());
   CHECK_FALSE(out.confidence.translation_backward.defined());
+  CHECK(out.confidence.log_rotation_forward.defined());
+  CHECK_FALSE(out.confidence.log_translation_forward.defined());
   for (const auto& p : net->named_parameters()) {
     if (p.key() == "confidence.forward_out.weight") CHECK(p.value().size(0) == 1);
   }
@@ -177,6 +187,31 @@ TEST_CASE("the supervised loss sends a finite non-zero gradient to every paramet
       CHECK(p.value().grad().abs().sum().item<double>() > 0.0);
     }
   }
+}
+
+TEST_CASE("the log-weight reference form swaps the reference terms of the network's loss and nothing else",
+          "[model][sfvo][loss]") {
+  torch::manual_seed(11);
+  SfvoNetwork net(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  auto scene = sfvo::test::plane_scene(64, 128, 6.0, 0.4, 3);
+  const auto out = net->forward(scene.inputs);
+  const auto paper = sfvo::model::supervised_loss(scene.inputs, out, scene.T_next_cur);
+  sfvo::loss::SfvoLossOptions options;
+  options.confidence.reference_form = sfvo::loss::ReferenceForm::kLogWeight;
+  const auto log_form = sfvo::model::supervised_loss(scene.inputs, out, scene.T_next_cur, options);
+  double expected = paper.total.item<double>();
+  for (const char* direction : {"fwd", "bwd"}) {
+    for (const char* kind : {"t", "r"}) {
+      const std::string ref = std::string("conf/") + direction + "/ref_" + kind;
+      const std::string logref = std::string("conf/") + direction + "/logref_" + kind;
+      CAPTURE(ref);
+      // The same recorded value; the log term is ≥ the paper's (log(m/w) ≥ 1 - w/m, times m).
+      CHECK(log_form.term(ref).item<double>() == Approx(paper.term(ref).item<double>()).epsilon(1e-6));
+      CHECK(log_form.term(logref).item<double>() >= paper.term(ref).item<double>() - 1e-7);
+      expected += log_form.term(logref).item<double>() - paper.term(ref).item<double>();
+    }
+  }
+  CHECK(log_form.total.item<double>() == Approx(expected).epsilon(1e-6));
 }
 
 TEST_CASE("inputs of the wrong shape are rejected naming the input", "[model][sfvo]") {
