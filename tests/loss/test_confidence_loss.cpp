@@ -20,6 +20,22 @@ torch::Tensor points(std::initializer_list<double> values) {
 
 bool finite(const torch::Tensor& t) { return torch::isfinite(t).all().item<bool>(); }
 
+// Two correspondences under a quarter turn about z and a unit step along z, worked out by hand in
+// the tests below: translation weights 0.1 and 0.2, rotation weights 0 and 1.
+ConfidenceDirection two_point_direction() {
+  ConfidenceDirection d;
+  d.w_translation = torch::tensor({0.1, 0.2}, kF64).view({1, 2});
+  d.w_rotation = torch::tensor({0.0, 1.0}, kF64).view({1, 2});
+  d.mask = torch::ones({1, 2}, kF64);
+  d.X_src = points({1, 0, 0, 0, 2, 0});
+  d.X_tgt = points({0, 1, 1, -2, 0, 3});
+  d.a = points({1, 0, 0, 1, 0, 0});
+  d.c = points({0, 0, 1, 0, 0, 1});
+  d.R_gt = rz90();
+  d.t_gt = torch::tensor({0.0, 0.0, 1.0}, kF64).view({1, 3});
+  return d;
+}
+
 }  // namespace
 
 TEST_CASE("the reference confidence loss of weights 0.1 and 0.2 is mean(0.05, 0) = 0.025", "[loss][confidence]") {
@@ -110,16 +126,7 @@ TEST_CASE("confidence losses are finite with finite gradients for empty masks an
 }
 
 TEST_CASE("confidence_loss sums both directions' four terms", "[loss][confidence]") {
-  ConfidenceDirection d;
-  d.w_translation = torch::tensor({0.1, 0.2}, kF64).view({1, 2});
-  d.w_rotation = torch::tensor({0.0, 1.0}, kF64).view({1, 2});
-  d.mask = torch::ones({1, 2}, kF64);
-  d.X_src = points({1, 0, 0, 0, 2, 0});
-  d.X_tgt = points({0, 1, 1, -2, 0, 3});
-  d.a = points({1, 0, 0, 1, 0, 0});
-  d.c = points({0, 0, 1, 0, 0, 1});
-  d.R_gt = rz90();
-  d.t_gt = torch::tensor({0.0, 0.0, 1.0}, kF64).view({1, 3});
+  ConfidenceDirection d = two_point_direction();
   const LossTerms terms = confidence_loss(d, d);
   REQUIRE(terms.terms.size() == 8);
   CHECK(terms.term("fwd/ref_t").item<double>() == Approx(0.025));
@@ -173,16 +180,7 @@ TEST_CASE("through a saturated sigmoid the log-weight reference term keeps its g
 
 TEST_CASE("under the log-weight form confidence_loss adds logref terms and records the paper's beside them",
           "[loss][confidence]") {
-  ConfidenceDirection d;
-  d.w_translation = torch::tensor({0.1, 0.2}, kF64).view({1, 2});
-  d.w_rotation = torch::tensor({0.0, 1.0}, kF64).view({1, 2});
-  d.mask = torch::ones({1, 2}, kF64);
-  d.X_src = points({1, 0, 0, 0, 2, 0});
-  d.X_tgt = points({0, 1, 1, -2, 0, 3});
-  d.a = points({1, 0, 0, 1, 0, 0});
-  d.c = points({0, 0, 1, 0, 0, 1});
-  d.R_gt = rz90();
-  d.t_gt = torch::tensor({0.0, 0.0, 1.0}, kF64).view({1, 3});
+  ConfidenceDirection d = two_point_direction();
   ConfidenceLossOptions options;
   options.reference_form = ReferenceForm::kLogWeight;
   try {
