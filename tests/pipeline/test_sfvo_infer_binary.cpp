@@ -1,6 +1,10 @@
 #include <catch2/catch.hpp>
 #include <torch/script.h>
 
+#include <Eigen/Dense>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -89,9 +93,44 @@ TEST_CASE("sfvo_infer gt mode writes the trajectory, timings, health, covariance
   for (double v; fields >> v;) values.push_back(v);
   REQUIRE(values.size() == 2 + 21);
   CHECK(values[1] == 1.0);  // valid
-  CHECK(values[2] > 0.0);   // var(rx)
+  // The 21 entries are the upper triangle, row by row, of a symmetric positive definite 6x6.
+  Eigen::Matrix<double, 6, 6> covariance;
+  for (int r = 0, k = 2; r < 6; ++r) {
+    for (int c = r; c < 6; ++c, ++k) covariance(r, c) = covariance(c, r) = values[k];
+  }
+  INFO("covariance:\n" << covariance);
+  CHECK(covariance.allFinite());
+  CHECK(Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(covariance).eigenvalues().minCoeff() > 0.0);
+  // An overlay is half frame t's left image and half the JET colour of its confidence; gt mode's
+  // confidence is the 0/1 validity of each pixel's correspondence, so each pixel is one of two colours.
+  const cv::Mat overlay = cv::imread(out + "/conf/000004.png", cv::IMREAD_COLOR);
+  const cv::Mat left = cv::imread(data.root + "/sequences/00/image_2/000004.png", cv::IMREAD_COLOR);
+  REQUIRE(!overlay.empty());
+  REQUIRE(overlay.size() == left.size());
+  cv::Mat levels(1, 2, CV_8U), jet;
+  levels.at<uint8_t>(0) = 0;
+  levels.at<uint8_t>(1) = 255;
+  cv::applyColorMap(levels, jet, cv::COLORMAP_JET);
+  int valid = 0, neither = 0;
+  for (int y = 0; y < left.rows; ++y) {
+    for (int x = 0; x < left.cols; ++x) {
+      auto near_blend = [&](int level) {
+        for (int c = 0; c < 3; ++c) {
+          const double expected = 0.5 * left.at<cv::Vec3b>(y, x)[c] + 0.5 * jet.at<cv::Vec3b>(0, level)[c];
+          if (std::abs(overlay.at<cv::Vec3b>(y, x)[c] - expected) > 1.0) return false;
+        }
+        return true;
+      };
+      if (near_blend(1)) {
+        ++valid;
+      } else if (!near_blend(0)) {
+        ++neither;
+      }
+    }
+  }
+  CHECK(neither == 0);
+  CHECK(valid > left.rows * left.cols / 2);  // most pixels of a forward-moving camera stay in view
   CHECK(fs::exists(out + "/conf/000000.png"));
-  CHECK(fs::exists(out + "/conf/000004.png"));
 }
 
 TEST_CASE("sfvo_infer --min-weight-mass decides which frames keep the previous motion", "[pipeline][infer]") {
