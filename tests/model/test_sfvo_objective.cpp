@@ -135,3 +135,29 @@ TEST_CASE("correspondence supervision adds lambda times the end-point errors at 
   CHECK_THROWS_WITH(sfvo::model::objective(scene.inputs, full, scene.T_next_cur, options, nullptr),
                     Catch::Contains("correspondence_supervision_weight"));
 }
+
+TEST_CASE("the self-supervised loss takes the log-weight reference form from the network's log maps",
+          "[model][objective]") {
+  torch::manual_seed(3);
+  auto scene = sfvo::test::plane_scene(64, 128, 8.0, 0.5, 4);
+  sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  auto out = net->forward(scene.inputs);
+  sfvo::model::ObjectiveOptions options;
+  options.supervision = sfvo::model::Supervision::kSelf;
+  const auto paper = sfvo::model::self_supervised_loss(scene.inputs, out, options);
+  options.terms.confidence.reference_form = sfvo::loss::ReferenceForm::kLogWeight;
+  const auto log_form = sfvo::model::self_supervised_loss(scene.inputs, out, options);
+  double expected = paper.total.item<double>();
+  for (const char* name : {"fwd/ref_r", "bwd/ref_r", "fwd/ref_t", "bwd/ref_t"}) {
+    const std::string ref = std::string("conf/") + name;
+    std::string logref = ref;
+    logref.insert(logref.rfind('/') + 1, "log");
+    CAPTURE(ref);
+    CHECK(log_form.term(ref).item<double>() == Approx(paper.term(ref).item<double>()).epsilon(1e-6));
+    expected += log_form.term(logref).item<double>() - paper.term(ref).item<double>();
+  }
+  CHECK(log_form.total.item<double>() == Approx(expected).epsilon(1e-6));
+  out.confidence.log_rotation_forward = torch::Tensor();
+  CHECK_THROWS_WITH(sfvo::model::self_supervised_loss(scene.inputs, out, options),
+                    Catch::Contains("log_weight") && Catch::Contains("fwd"));
+}
