@@ -13,7 +13,8 @@ enum class ReferenceForm {
   kWeight,
   /// An extension beyond the paper: mean margin·ReLU(log margin - log w), from the head's logits.
   /// It agrees with kWeight to first order just under the margin, and its gradient per logit tends
-  /// to margin instead of 0 as the weight does.
+  /// to margin instead of 0 as the weight does. At the paper's margin its floor forbids the
+  /// near-point selection trained heads make, and it trained worse (docs/results.md, session 22).
   kLogWeight,
 };
 
