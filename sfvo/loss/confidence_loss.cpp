@@ -54,6 +54,19 @@ torch::Tensor confidence_log_reference_loss(const torch::Tensor& log_w, const to
   return masked_mean(margin * torch::relu(std::log(margin) - log_w), mask);
 }
 
+void add_reference_term(LossTerms& terms, const std::string& prefix, const std::string& kind, const torch::Tensor& w,
+                        const torch::Tensor& log_w, const torch::Tensor& mask, const ConfidenceLossOptions& options,
+                        const char* caller, const std::string& needs) {
+  if (options.reference_form == ReferenceForm::kWeight) {
+    terms.add(prefix + "ref_" + kind, confidence_reference_loss(w, mask, options));
+    return;
+  }
+  TORCH_CHECK(log_w.defined(), caller, ": loss.reference_form = \"log_weight\" needs ", needs,
+              ", which were not given");
+  terms.add(prefix + "logref_" + kind, confidence_log_reference_loss(log_w, mask, options));
+  terms.record(prefix + "ref_" + kind, confidence_reference_loss(w, mask, options).detach());
+}
+
 torch::Tensor confidence_translation_loss(const torch::Tensor& w, const torch::Tensor& mask, const torch::Tensor& X_src,
                                           const torch::Tensor& X_tgt, const torch::Tensor& R_gt,
                                           const torch::Tensor& t_gt, const ConfidenceLossOptions& options) {
@@ -93,18 +106,10 @@ LossTerms confidence_loss(const ConfidenceDirection& forward, const ConfidenceDi
   for (const auto& [name, d] : {std::pair<const char*, const ConfidenceDirection&>{"fwd", forward},
                                 std::pair<const char*, const ConfidenceDirection&>{"bwd", backward}}) {
     const std::string prefix = std::string(name) + "/";
-    if (options.reference_form == ReferenceForm::kLogWeight) {
-      TORCH_CHECK(d.log_w_translation.defined() && d.log_w_rotation.defined(),
-                  "confidence_loss: loss.reference_form = \"log_weight\" needs the log weights of direction ", name,
-                  " (ConfidenceDirection::log_w_translation, log_w_rotation), which were not given");
-      terms.add(prefix + "logref_t", confidence_log_reference_loss(d.log_w_translation, d.mask, options));
-      terms.add(prefix + "logref_r", confidence_log_reference_loss(d.log_w_rotation, d.mask, options));
-      terms.record(prefix + "ref_t", confidence_reference_loss(d.w_translation, d.mask, options).detach());
-      terms.record(prefix + "ref_r", confidence_reference_loss(d.w_rotation, d.mask, options).detach());
-    } else {
-      terms.add(prefix + "ref_t", confidence_reference_loss(d.w_translation, d.mask, options));
-      terms.add(prefix + "ref_r", confidence_reference_loss(d.w_rotation, d.mask, options));
-    }
+    const std::string needs = std::string("the log weights of direction ") + name +
+                              " (ConfidenceDirection::log_w_translation, log_w_rotation)";
+    add_reference_term(terms, prefix, "t", d.w_translation, d.log_w_translation, d.mask, options, "confidence_loss", needs);
+    add_reference_term(terms, prefix, "r", d.w_rotation, d.log_w_rotation, d.mask, options, "confidence_loss", needs);
     terms.add(prefix + "trans",
               confidence_translation_loss(d.w_translation, d.mask, d.X_src, d.X_tgt, d.R_gt, d.t_gt, options));
     terms.add(prefix + "rot", confidence_rotation_loss(d.w_rotation, d.mask, d.a, d.c, d.R_gt, options));

@@ -37,6 +37,14 @@ torch::Tensor confidence_reference_loss(const torch::Tensor& w, const torch::Ten
 torch::Tensor confidence_log_reference_loss(const torch::Tensor& log_w, const torch::Tensor& mask,
                                             const ConfidenceLossOptions& options = {});
 
+/// Adds L_conf^ref of one kind of weight (`kind` "t" or "r") as options.reference_form names it:
+/// "<prefix>ref_<kind>" under kWeight; under kLogWeight "<prefix>logref_<kind>" from log_w, with the
+/// paper's "<prefix>ref_<kind>" recorded beside it (logged, not in the total). Throws c10::Error,
+/// "<caller>: ... needs <needs>, which were not given", when kLogWeight has no log_w.
+void add_reference_term(LossTerms& terms, const std::string& prefix, const std::string& kind, const torch::Tensor& w,
+                        const torch::Tensor& log_w, const torch::Tensor& mask, const ConfidenceLossOptions& options,
+                        const char* caller, const std::string& needs);
+
 /// L_conf^t = mean over the batch of log(1 + sum_i wbar_i |t_i - t_gt|), with the implicit
 /// per-correspondence translation t_i = X_tgt,i - R_gt X_src,i and wbar = w mask / (sum w mask + eps).
 /// Frames: (R_gt, t_gt) map the source frame into the target frame (X_tgt = R_gt X_src + t_gt); for

@@ -190,20 +190,11 @@ loss::LossTerms self_supervised_loss(const SfvoInputs& in, const SfvoOutput& out
 
   const auto& maps = out.confidence;
   const auto& conf = options.terms.confidence;
-  // Named and recorded as confidence_loss names them under each loss.reference_form.
   auto reference = [&](const std::string& direction, const std::string& kind, const torch::Tensor& map,
                        const torch::Tensor& log_map, const DenseDirection& d) {
-    const auto mask = d.valid.to(map.scalar_type());
-    const auto paper = loss::confidence_reference_loss(map.flatten(1), mask, conf);
-    const std::string prefix = "conf/" + direction + "/";
-    if (conf.reference_form == loss::ReferenceForm::kWeight) {
-      terms.add(prefix + "ref_" + kind, paper);
-      return;
-    }
-    TORCH_CHECK(log_map.defined(), "self_supervised_loss: loss.reference_form = \"log_weight\" needs the log maps (",
-                direction, ", ", kind, "), which the network did not give");
-    terms.add(prefix + "logref_" + kind, loss::confidence_log_reference_loss(log_map.flatten(1), mask, conf));
-    terms.record(prefix + "ref_" + kind, paper.detach());
+    loss::add_reference_term(terms, "conf/" + direction + "/", kind, map.flatten(1),
+                             log_map.defined() ? log_map.flatten(1) : log_map, d.valid.to(map.scalar_type()), conf,
+                             "self_supervised_loss", "the network's log maps (" + direction + ", " + kind + ")");
   };
   reference("fwd", "r", maps.rotation_forward, maps.log_rotation_forward, out.correspondences.forward);
   reference("bwd", "r", maps.rotation_backward, maps.log_rotation_backward, out.correspondences.backward);
