@@ -1,5 +1,5 @@
 set(_bench_sources main.cpp bench_common.cpp network_bench_support.cpp bench_pnp.cpp bench_match.cpp bench_sfvo.cpp
-  bench_e2e.cpp bench_matmul.cpp bench_attention.cpp cuda_graph_step.cpp kernel_profile.cpp)
+  bench_e2e.cpp bench_matmul.cpp bench_attention.cpp cuda_graph_step.cpp kernel_profile.cpp operator_count.cpp)
 if(NOT SFVO_WITHOUT_OPENCV)
   list(APPEND _bench_sources bench_loader.cpp bench_precision.cpp)
 endif()

@@ -9,10 +9,12 @@
 //             fp32 only: the trace fixes its precision);
 //   graph     with --cuda-graph, one CUDA graph replay per frame of the whole step (CUDA LibTorch);
 // with --profile PREFIX, a Chrome trace of --profile-frames network frames per precision
-// (PREFIX.<precision>.json; LibTorch 2), for tools/gpu/summarise_trace.py;
+// (PREFIX.<precision>.json; LibTorch 2), for tools/gpu/summarise_trace.py; with --count-ops, the
+// operators a network frame dispatches (on any device; the launching ones by name);
 // each with the peak GPU memory. Random weights and textures: the cost does not depend on them.
 #include <cxxopts.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <string>
@@ -23,6 +25,7 @@
 #include "tools/bench/cuda_graph_step.h"
 #include "tools/bench/kernel_profile.h"
 #include "tools/bench/network_bench_support.h"
+#include "tools/bench/operator_count.h"
 
 #ifdef SFVO_FULL_BUILD
 #include <cstdlib>
@@ -108,6 +111,19 @@ class NetworkSequence {
   model::StereoMatch kept_;
 };
 
+void print_operator_count(const Size& size, const std::string& precision, const OperatorCount& count, int frames) {
+  std::printf("e2e ops       %4ldx%-5ld %-4s per frame: %.0f dispatched, %.0f leaves, %.0f launching kernels\n",
+              static_cast<long>(size.height), static_cast<long>(size.width), precision.c_str(),
+              static_cast<double>(count.dispatched) / frames, static_cast<double>(count.leaves) / frames,
+              static_cast<double>(count.launching) / frames);
+  std::vector<std::pair<int64_t, std::string>> by_count;
+  for (const auto& [name, n] : count.launching_by_name) by_count.emplace_back(n, name);
+  std::sort(by_count.rbegin(), by_count.rend());
+  if (by_count.size() > 15) by_count.resize(15);
+  for (const auto& [n, name] : by_count) std::printf("e2e ops         %-36s %7.1f per frame\n", name.c_str(), static_cast<double>(n) / frames);
+  std::fflush(stdout);
+}
+
 void print_row(const char* what, const Size& size, const std::string& precision, const Measurement& m,
                const torch::Device& device) {
   std::printf("e2e %-9s %4ldx%-5ld %-4s %9.2f ms/frame %8.1f frames/s", what, static_cast<long>(size.height),
@@ -137,6 +153,7 @@ int run_e2e(int argc, char** argv) {
       ("profile", "write a profiler trace of the network per precision to PREFIX.<precision>.json",
        cxxopts::value<std::string>())
       ("profile-frames", "frames in each profiler trace", cxxopts::value<int>()->default_value("5"))
+      ("count-ops", "count the operators of N network frames after the timed ones", cxxopts::value<int>()->default_value("0"))
       ("h,help", "print this help");
   const auto args = options.parse(argc, argv);
   if (printed_help(options, args)) return 0;
@@ -149,6 +166,8 @@ int run_e2e(int argc, char** argv) {
     throw InputError("--profile needs LibTorch 2.x, got " + compat::torch_version());
   }
   if (args["profile-frames"].as<int>() < 1) throw InputError("expected --profile-frames >= 1");
+  const int count_frames = args["count-ops"].as<int>();
+  if (count_frames < 0) throw InputError("expected --count-ops >= 0, got " + std::to_string(count_frames));
   PnpOptions solver;
   solver.iterations = args["iterations"].as<int>();
   try {
@@ -199,6 +218,13 @@ int run_e2e(int argc, char** argv) {
           });
           std::printf("e2e profile   %4ldx%-5ld %-4s %d frames -> %s\n", static_cast<long>(size.height),
                       static_cast<long>(size.width), precision.c_str(), count, path.c_str());
+        }
+        if (count_frames > 0) {
+          const int first = warmup + iters + 1;
+          const auto count = count_operators([&] {
+            for (int k = first; k < first + count_frames; ++k) sequence.step(k);
+          });
+          print_operator_count(size, precision, count, count_frames);
         }
         double sum = 0.0;
         std::printf("e2e stages    %4ldx%-5ld %-4s", static_cast<long>(size.height), static_cast<long>(size.width),
