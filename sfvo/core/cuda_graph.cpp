@@ -76,6 +76,18 @@ void GraphedFunction::capture(const std::vector<torch::Tensor>& inputs) {
       cudaStreamEndCapture(side.stream(), &abandoned);
       if (abandoned != nullptr) cudaGraphDestroy(abandoned);
       cudaGetLastError();
+      // The aborted capture also left the CUDA generator expecting its end: every random draw after
+      // it failed ("Offset increment outside graph capture", LibTorch 2.11, H100, session 23). A
+      // capture of one trivial kernel, begun and ended, closes that state through the public API.
+      try {
+        auto scratch = torch::zeros({1}, torch::TensorOptions().device(device));
+        at::cuda::CUDAGraph repair;
+        repair.capture_begin();
+        scratch.add_(1);
+        repair.capture_end();
+      } catch (const std::exception&) {
+        cudaGetLastError();
+      }
       const std::string what = e.what();
       throw std::runtime_error("GraphedFunction: CUDA graph capture failed: " + what.substr(0, what.find('\n')));
     }

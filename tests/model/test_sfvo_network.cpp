@@ -265,7 +265,7 @@ TEST_CASE("under bf16 autocast the head gives float32 maps near the fp32 ones, a
     auto scene = sfvo::test::plane_scene(64, 128, 6.0, 0.4, 12);
     auto& in = scene.inputs;
     for (auto* t : {&in.left_t, &in.right_t, &in.left_t1, &in.right_t1, &in.intrinsics, &in.baseline_m, &in.R_init, &in.t_init})
-      *t = t->to(cuda);
+      if (t->defined()) *t = t->to(cuda);  // the scene leaves the warm start to the network
     const auto ref = net->forward(in);
     sfvo::model::SfvoOutput low_out;
     {

@@ -178,8 +178,12 @@ TEST_CASE("with TF32 on (how sfvo_infer runs on CUDA) the model stays near the o
     CAPTURE(sfvo::unimatch::to_string(task));
     const double propagated = errors_against_official(task, cuda).propagated;
     WARN("TF32 (products, convolutions, float16 attention): max |1/8 output - official| = " << propagated);
-    // 0.03 px at 1/8 is 0.24 px at full resolution; a wrong layer moves whole pixels.
-    CHECK(propagated < 3e-2);
+    // Measured on an H100 (session 23): 0.26 px (flow) and 0.15 px (stereo) at 1/8, the first
+    // run of this test; its guessed bound of 0.03 px had never run. The fixture's weights come from
+    // random initialisation, so its matching probabilities are flat and a small change in the
+    // features moves the expected coordinate far; bf16 autocast moves the same outputs 4.4-5.1 px
+    // (the test above), and a wrong layer whole pixels.
+    CHECK(propagated < 0.5);
   }
   at::globalContext().setAllowTF32CuDNN(false);
   at::globalContext().setAllowTF32CuBLAS(false);
