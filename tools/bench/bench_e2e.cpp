@@ -111,11 +111,19 @@ class NetworkSequence {
   model::StereoMatch kept_;
 };
 
-void print_operator_count(const Size& size, const std::string& precision, const OperatorCount& count, int frames) {
+void print_operator_count(const Size& size, const std::string& precision, const OperatorCount& count,
+                          const std::map<std::string, int64_t>& launching_by_stage, int frames) {
   std::printf("e2e ops       %4ldx%-5ld %-4s per frame: %.0f dispatched, %.0f leaves, %.0f launching kernels\n",
               static_cast<long>(size.height), static_cast<long>(size.width), precision.c_str(),
               static_cast<double>(count.dispatched) / frames, static_cast<double>(count.leaves) / frames,
               static_cast<double>(count.launching) / frames);
+  // Operators after the last stage (the step's own bookkeeping) are the difference.
+  std::printf("e2e ops         launching by stage:");
+  for (const char* stage : {"stereo", "flow", "geometry", "confidence", "pnp"}) {
+    const auto it = launching_by_stage.find(stage);
+    std::printf("  %s %.0f", stage, it == launching_by_stage.end() ? 0.0 : static_cast<double>(it->second) / frames);
+  }
+  std::printf("\n");
   std::vector<std::pair<int64_t, std::string>> by_count;
   for (const auto& [name, n] : count.launching_by_name) by_count.emplace_back(n, name);
   std::sort(by_count.rbegin(), by_count.rend());
@@ -221,10 +229,20 @@ int run_e2e(int argc, char** argv) {
         }
         if (count_frames > 0) {
           const int first = warmup + iters + 1;
-          const auto count = count_operators([&] {
-            for (int k = first; k < first + count_frames; ++k) sequence.step(k);
+          std::map<std::string, int64_t> stage_operators;
+          int64_t stage_start = 0;
+          network->set_stage_listener([&](const char* stage) {
+            stage_operators[stage] += launching_operators_so_far() - stage_start;
+            stage_start = launching_operators_so_far();
           });
-          print_operator_count(size, precision, count, count_frames);
+          const auto count = count_operators([&] {
+            for (int k = first; k < first + count_frames; ++k) {
+              sequence.step(k);
+              stage_start = launching_operators_so_far();
+            }
+          });
+          network->set_stage_listener(nullptr);
+          print_operator_count(size, precision, count, stage_operators, count_frames);
         }
         double sum = 0.0;
         std::printf("e2e stages    %4ldx%-5ld %-4s", static_cast<long>(size.height), static_cast<long>(size.width),
@@ -254,7 +272,10 @@ int run_e2e(int argc, char** argv) {
         const std::string path = directory + "/model.pt";
         deploy::save_module(module, path);
         auto runtime = pipeline::torchscript_network(pipeline::load_sfvo_model(path, device));
-        std::filesystem::remove_all(directory);
+        // One file and its folder, removed one by one: remove_all crashed here on the GPU machine
+        // (LibTorch 2.11, GCC 13; session 23), after the model had loaded.
+        std::filesystem::remove(path);
+        std::filesystem::remove(directory);
         pipeline::NetworkInputs in;
         in.intrinsics = frames.intrinsics;
         in.baseline_m = frames.baseline;

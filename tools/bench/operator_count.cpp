@@ -65,6 +65,8 @@ void on_end(const at::RecordFunction&, at::ObserverContext*) {
 
 }  // namespace
 
+int64_t launching_operators_so_far() { return active == nullptr ? 0 : active->count.launching; }
+
 OperatorCount count_operators(const std::function<void()>& work) {
   if (active != nullptr) throw std::logic_error("count_operators: already counting on this thread");
   CountState state;

@@ -20,6 +20,10 @@ struct OperatorCount {
   std::map<std::string, int64_t> launching_by_name;
 };
 
+/// Launching operators counted so far by the count_operators call running on this thread (0 outside
+/// one): for splitting a count by the stages of the work.
+int64_t launching_operators_so_far();
+
 /// Runs `work` on this thread and counts the operators it dispatches (RecordFunction callbacks,
 /// present in LibTorch 1.13 and 2.x). Not reentrant: one count at a time per thread.
 OperatorCount count_operators(const std::function<void()>& work);
