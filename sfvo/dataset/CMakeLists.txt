@@ -9,6 +9,7 @@ sfvo_add_library(sfvo_dataset
     loader.cpp
     data_options.cpp
     open_sequence.cpp
+    prefetching_sequence.cpp
     rectification.cpp
     rig.cpp
     samples.cpp

@@ -15,6 +15,7 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/timer.h"
+#include "sfvo/dataset/prefetching_sequence.h"
 #include "sfvo/eval/trajectory_io.h"
 
 namespace sfvo::pipeline {
@@ -173,6 +174,7 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
 
   RunSummary summary;
   Progress progress(options.progress, frames - 1);
+  const dataset::PrefetchingSequence read_ahead(sequence);
   Stopwatch clock;
   try {
     for (size_t i = 1; i < frames; ++i) {
@@ -180,7 +182,7 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
         summary.interrupted = true;
         break;
       }
-      FrameResult r = odometry.step(sequence);
+      FrameResult r = odometry.step(read_ahead);
       for (const auto& stage : r.timings) {
         if (std::find(stage_names.begin(), stage_names.end(), stage.first) == stage_names.end()) {
           stage_names.push_back(stage.first);

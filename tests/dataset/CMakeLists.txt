@@ -2,6 +2,7 @@ sfvo_add_test(test_dataset
   SOURCES
     synth_fixture.cpp
     test_gt_codecs.cpp
+    test_prefetching_sequence.cpp
     test_euroc.cpp
     test_kitti.cpp
     test_renderer.cpp
