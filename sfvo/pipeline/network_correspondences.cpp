@@ -67,9 +67,12 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
     }
     return dataset::image_to_tensor(resized).unsqueeze(0).to(options_.device);  // [1, 3, h, w]
   };
+  // Frame t was the last pair's t+1: its stereo is kept, and so is its left image as the network
+  // takes it; its right image is not needed again.
+  const bool reuse = cached_.disparity.defined() && cached_index_ == i;
   NetworkInputs inputs;
-  inputs.left_t = prepare(a.left);
-  inputs.right_t = prepare(a.right);
+  inputs.left_t = reuse ? cached_left_ : prepare(a.left);
+  if (!reuse) inputs.right_t = prepare(a.right);
   inputs.left_t1 = prepare(b.left);
   inputs.right_t1 = prepare(b.right);
   inputs.intrinsics = camera.intrinsics().unsqueeze(0).to(options_.device);  // [1, 4]
@@ -84,13 +87,13 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
   NetworkFields fields;
   {
     torch::NoGradGuard no_grad;
-    const bool reuse = cached_.disparity.defined() && cached_index_ == i;
     const StereoState stereo_t = reuse ? cached_ : network_->stereo(inputs.left_t, inputs.right_t);
     const StereoState stereo_t1 = network_->stereo(inputs.left_t1, inputs.right_t1);
     timings.emplace_back("stereo", watch.elapsed_s());
     watch.restart();
     fields = network_->pair(inputs, stereo_t, stereo_t1);
     cached_ = stereo_t1;
+    cached_left_ = inputs.left_t1;
     cached_index_ = i + 1;
   }
   timings.emplace_back("pair", watch.elapsed_s());

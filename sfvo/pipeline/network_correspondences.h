@@ -74,6 +74,7 @@ class NetworkCorrespondences final : public CorrespondenceSource {
   NetworkCorrespondencesOptions options_;
   size_t cached_index_ = 0;
   StereoState cached_;  ///< stereo of frame cached_index_ (the last pair's t+1)
+  torch::Tensor cached_left_;  ///< that frame's left image as the network took it, [1, 3, h, w]
   Eigen::Isometry3d warm_start_ = Eigen::Isometry3d::Identity();
 };
 

@@ -4,6 +4,7 @@ sfvo_add_test(test_pipeline
     sequence_fixture.cpp
     test_cuda_graph_network.cpp
     test_make_correspondence_source.cpp
+    test_network_correspondences.cpp
     test_odometry.cpp
     test_sfvo_infer_binary.cpp
   DEPS sfvo::pipeline)
