@@ -122,6 +122,14 @@ torch::Tensor fused_attention_values(const torch::Tensor& q, const torch::Tensor
               k.sizes(), ", ", v.sizes());
 #if SFVO_TORCH_AT_LEAST(2, 0)
   TORCH_CHECK(q.is_cuda(), "fused_attention_values: expected CUDA tensors, got ", q.device());
+  // Under TF32 the coordinate and flow attentions take the float16 kernels as well: TF32 products
+  // would round the probabilities and values to the same 10 mantissa bits, and pixel coordinates
+  // (integers below 2048) are exact in float16. In float32 these four attentions were 2.2 of the
+  // frame's 14.2 ms of GPU time (H100, session 23).
+  if (attention_in_half_under_tf32(q, k, v)) {
+    return fused_attention_values(q.to(torch::kHalf), k.to(torch::kHalf), v.to(torch::kHalf), causal)
+        .to(torch::kFloat32);
+  }
   // The fused kernels want value widths in multiples of 8; zero columns do not change the others.
   const int64_t d = v.size(2), padded = (d + 7) / 8 * 8;
   namespace F = torch::nn::functional;

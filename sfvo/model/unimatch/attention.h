@@ -12,9 +12,9 @@ namespace sfvo::unimatch {
 torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                            const torch::Tensor& mask = {});
 
-/// True where single_head_attention computes float32 CUDA inputs in float16 by the fused kernels
-/// (and returns float32): TF32 is allowed for matrix products (configure_cuda_math) and no
-/// gradient is needed. The result is as close to the float32 one as TF32 products would be.
+/// True where single_head_attention and fused_attention_values compute float32 CUDA inputs in
+/// float16 by the fused kernels (and return float32): TF32 is allowed for matrix products
+/// (configure_cuda_math) and no gradient is needed. The result is as close to the float32 one as TF32 products would be.
 bool attention_in_half_under_tf32(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
 
 /// Bytes of attention scores the CPU holds at once in inference (no gradient, not tracing).
@@ -32,7 +32,8 @@ bool fused_attention_available(const torch::Tensor& x);
 /// softmax(q k^T / sqrt(C)) v by the fused CUDA kernel, for values of any width (flow vectors,
 /// disparities, pixel coordinates) without materialising the [Lq, Lk] probabilities. With
 /// `causal`, query i sees keys j <= i only. Shapes: q [N, Lq, C], k [N, Lk, C], v [N, Lk, D] ->
-/// [N, Lq, D]. Throws unless fused_attention_available(q).
+/// [N, Lq, D]. Float32 inputs run in float16 where attention_in_half_under_tf32 says so (float32
+/// out). Throws unless fused_attention_available(q).
 torch::Tensor fused_attention_values(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                                      bool causal = false);
 

@@ -26,7 +26,8 @@ torch::Tensor global_correlation_softmax_flow(const torch::Tensor& feature0, con
   const int64_t b = feature0.size(0), c = feature0.size(1), h = feature0.size(2), w = feature0.size(3);
   if (fused_attention_available(feature0)) {
     // Matching is attention with the pixel coordinates as values; the fused kernel never forms
-    // the [HW, HW] correlation. Coordinates stay float32 (see FullPrecisionScope).
+    // the [HW, HW] correlation. Coordinates never round to bf16 (see FullPrecisionScope); under TF32
+    // they run in float16, where they are exact (fused_attention_values).
     FullPrecisionScope full_precision;
     // Contiguous channels: the fused kernels need a unit stride on the last dimension.
     const auto f0 = feature0.flatten(2).transpose(1, 2).to(torch::kFloat32).contiguous();  // [B, HW, C]
