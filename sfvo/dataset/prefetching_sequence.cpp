@@ -1,5 +1,7 @@
 #include "sfvo/dataset/prefetching_sequence.h"
 
+#include <system_error>
+
 namespace sfvo::dataset {
 
 PrefetchingSequence::PrefetchingSequence(const StereoSequence& sequence) : sequence_(sequence) {}
@@ -35,7 +37,11 @@ StereoFrame PrefetchingSequence::frame(size_t i) const {
       if (read.valid()) read.wait();
     }
     ahead_.clear();
-    ahead_[next] = std::async(std::launch::async, [this, next] { return sequence_.frame(next); });
+    try {
+      ahead_[next] = std::async(std::launch::async, [this, next] { return sequence_.frame(next); });
+    } catch (const std::system_error&) {
+      ahead_.clear();  // no thread to read with: the next frame is read when it is asked for
+    }
   }
   // The wrapped sequences hand out images of their own; so does this one, whatever a caller then
   // does to them in place.

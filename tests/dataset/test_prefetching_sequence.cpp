@@ -82,15 +82,15 @@ TEST_CASE("a read-ahead sequence gives the wrapped frames and reads each once wh
 
 TEST_CASE("a read-ahead sequence reads the next frame on another thread while the caller works",
           "[dataset][prefetch]") {
-  CountingSequence sequence(4, static_cast<size_t>(-1), 20);
+  CountingSequence sequence(4, static_cast<size_t>(-1), 150);
   PrefetchingSequence ahead(sequence);
   (void)ahead.frame(0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the caller's work on frame 0
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));  // the caller's work on frame 0
   CHECK(sequence.reads(1) == 1);  // read during that work, before it was asked for
   const auto started = std::chrono::steady_clock::now();
   CHECK(pixel(ahead.frame(1).left) == 1);
   const double waited_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-  CHECK(waited_ms < 15.0);  // a read takes 20 ms here; frame 1 was ready
+  CHECK(waited_ms < 100.0);  // a read takes 150 ms here; frame 1 was ready
   const auto threads = sequence.threads();
   REQUIRE(threads.size() >= 2);
   CHECK(threads[0] == std::this_thread::get_id());
