@@ -9,22 +9,19 @@
 namespace sfvo::bench {
 namespace {
 
-// Operators that only describe memory (views, metadata) or allocate it: leaves that launch no
-// kernel on a GPU.
+// Operators that only describe memory (views, metadata), allocate it or read one value back:
+// leaves that launch no kernel on a GPU. `to` and `contiguous` that copy do so through copy_.
 const std::set<std::string>& no_kernel_operators() {
   static const std::set<std::string> names{
-      "aten::view",          "aten::_reshape_alias", "aten::reshape",      "aten::as_strided",
-      "aten::expand",        "aten::permute",        "aten::transpose",    "aten::t",
-      "aten::unsqueeze",     "aten::squeeze",        "aten::select",       "aten::slice",
-      "aten::narrow",        "aten::detach",         "aten::alias",        "aten::unfold",
-      "aten::empty",         "aten::empty_strided",  "aten::empty_like",   "aten::resize_",
-      "aten::set_",          "aten::_unsafe_view",   "aten::view_as_real", "aten::lift_fresh",
-      "aten::expand_as",     "aten::view_as",        "aten::flatten",      "aten::unflatten",
-      "aten::contiguous",    "aten::split",          "aten::chunk",        "aten::unbind",
-      "aten::movedim",       "aten::diagonal",       "aten::split_with_sizes", "aten::is_nonzero",
-      "aten::item",          "aten::_local_scalar_dense", "aten::size",   "aten::stride",
-      "aten::numel",         "aten::dim",            "aten::result_type", "aten::to",
-      "aten::_to_copy_dtype_noop", "aten::resolve_conj", "aten::resolve_neg", "aten::_nested_tensor_from_mask_left_aligned"};
+      "aten::view", "aten::_reshape_alias", "aten::reshape", "aten::_unsafe_view", "aten::as_strided",
+      "aten::expand", "aten::expand_as", "aten::view_as", "aten::permute", "aten::transpose", "aten::t",
+      "aten::unsqueeze", "aten::squeeze", "aten::select", "aten::slice", "aten::narrow", "aten::unfold",
+      "aten::diagonal", "aten::movedim", "aten::flatten", "aten::unflatten", "aten::split",
+      "aten::split_with_sizes", "aten::chunk", "aten::unbind", "aten::view_as_real", "aten::alias",
+      "aten::detach", "detach", "aten::lift_fresh", "aten::resolve_conj", "aten::resolve_neg",
+      "aten::contiguous", "aten::to", "aten::empty", "aten::empty_strided", "aten::empty_like",
+      "aten::resize_", "aten::set_", "aten::is_nonzero", "aten::item", "aten::_local_scalar_dense",
+      "aten::size", "aten::stride", "aten::numel", "aten::dim", "aten::result_type"};
   return names;
 }
 
