@@ -6,13 +6,6 @@ namespace sfvo::dataset {
 
 PrefetchingSequence::PrefetchingSequence(const StereoSequence& sequence) : sequence_(sequence) {}
 
-PrefetchingSequence::~PrefetchingSequence() {
-  // A read under way uses sequence_; wait for it (its result, or its error, is not wanted).
-  for (auto& [index, read] : ahead_) {
-    if (read.valid()) read.wait();
-  }
-}
-
 StereoFrame PrefetchingSequence::frame(size_t i) const {
   std::unique_lock<std::mutex> lock(mutex_);
   StereoFrame out;
@@ -33,9 +26,7 @@ StereoFrame PrefetchingSequence::frame(size_t i) const {
   const size_t next = i + 1;
   if (next < sequence_.size() && !kept_.count(next) && !ahead_.count(next)) {
     // One read ahead at a time: a caller that jumps about gets no more reads than it asks for.
-    for (auto& [index, read] : ahead_) {
-      if (read.valid()) read.wait();
-    }
+    // Dropping a read under way waits for it (std::async's futures block when destroyed).
     ahead_.clear();
     try {
       ahead_[next] = std::async(std::launch::async, [this, next] { return sequence_.frame(next); });

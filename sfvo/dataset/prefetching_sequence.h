@@ -16,7 +16,6 @@ namespace sfvo::dataset {
 class PrefetchingSequence final : public StereoSequence {
  public:
   explicit PrefetchingSequence(const StereoSequence& sequence);
-  ~PrefetchingSequence() override;
   PrefetchingSequence(const PrefetchingSequence&) = delete;
   PrefetchingSequence& operator=(const PrefetchingSequence&) = delete;
 
@@ -38,7 +37,9 @@ class PrefetchingSequence final : public StereoSequence {
   const StereoSequence& sequence_;
   mutable std::mutex mutex_;
   mutable std::map<size_t, StereoFrame> kept_;                 // at most the last two frames read
-  mutable std::map<size_t, std::future<StereoFrame>> ahead_;  // at most one read under way
+  // At most one read under way. Declared last, so destroyed first: its future waits for the read,
+  // which uses sequence_.
+  mutable std::map<size_t, std::future<StereoFrame>> ahead_;
 };
 
 }  // namespace sfvo::dataset

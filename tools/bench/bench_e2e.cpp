@@ -128,7 +128,9 @@ void print_operator_count(const Size& size, const std::string& precision, const 
   for (const auto& [name, n] : count.launching_by_name) by_count.emplace_back(n, name);
   std::sort(by_count.rbegin(), by_count.rend());
   if (by_count.size() > 15) by_count.resize(15);
-  for (const auto& [n, name] : by_count) std::printf("e2e ops         %-36s %7.1f per frame\n", name.c_str(), static_cast<double>(n) / frames);
+  for (const auto& [n, name] : by_count) {
+    std::printf("e2e ops         %-36s %7.1f per frame\n", name.c_str(), static_cast<double>(n) / frames);
+  }
   std::fflush(stdout);
 }
 

@@ -14,7 +14,8 @@ torch::Tensor single_head_attention(const torch::Tensor& q, const torch::Tensor&
 
 /// True where single_head_attention and fused_attention_values compute float32 CUDA inputs in
 /// float16 by the fused kernels (and return float32): TF32 is allowed for matrix products
-/// (configure_cuda_math) and no gradient is needed. The result is as close to the float32 one as TF32 products would be.
+/// (configure_cuda_math) and no gradient is needed. The result is as close to the float32 one as
+/// TF32 products would be.
 bool attention_in_half_under_tf32(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
 
 /// Bytes of attention scores the CPU holds at once in inference (no gradient, not tracing).
