@@ -1,5 +1,8 @@
 #include "sfvo/solver/fused_pnp.h"
 
+#include <algorithm>
+#include <cstdlib>
+
 #include <ATen/Parallel.h>
 #include <torch/csrc/jit/frontend/tracer.h>
 
@@ -78,7 +81,11 @@ PnpSolution solve_typed(const PnpProblem& problem, const torch::Tensor& R_init, 
   if (first.points.is_cuda()) {
 #ifdef SFVO_WITH_CUDA_KERNELS
     const c10::cuda::CUDAGuard guard(first.points.device());
-    const char* error = fused::launch_on_cuda(view, c10::cuda::getCurrentCUDAStream().stream());
+    const int blocks = fused_solver_cuda_blocks(std::max(view.forward.n, view.backward.n));
+    const auto workspace = torch::zeros({static_cast<int64_t>(fused::workspace_bytes(B, blocks))},
+                                        tensor_options.dtype(torch::kUInt8));  // the kernels' sums and iterates
+    const char* error = fused::launch_on_cuda(view, blocks, workspace.numel() > 0 ? workspace.data_ptr() : nullptr,
+                                              c10::cuda::getCurrentCUDAStream().stream());
     TORCH_CHECK(error == nullptr, "PnpSolver: the fused CUDA kernel did not launch: ", error);
 #else
     TORCH_CHECK(false, "PnpSolver: this build has no fused CUDA kernel (fused_solver_has_cuda_kernel() is false)");
@@ -98,6 +105,20 @@ bool fused_solver_has_cuda_kernel() {
   return true;
 #else
   return false;
+#endif
+}
+
+int fused_solver_cuda_blocks(int64_t correspondences) {
+#ifdef SFVO_WITH_CUDA_KERNELS
+  // A fixed count lets a benchmark compare the layouts in one run.
+  static const int requested = [] {
+    const char* value = std::getenv("SFVO_FUSED_PNP_BLOCKS");
+    return value == nullptr ? 0 : std::atoi(value);
+  }();
+  return requested > 0 ? std::min(requested, 32) : fused::blocks_per_problem(correspondences);
+#else
+  (void)correspondences;
+  return 1;
 #endif
 }
 

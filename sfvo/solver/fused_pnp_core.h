@@ -1,7 +1,7 @@
 #pragma once
 
 // The decoupled bidirectional PnP of PnpSolver (paper Alg. 1) as plain arithmetic on one problem
-// at a time, shared by the CUDA kernel (one thread block per problem) and the host loop. It
+// at a time, shared by the CUDA kernels (one or several thread blocks per problem) and the host loop. It
 // includes no LibTorch header so that nvcc compiles it alone. The arithmetic is PnpSolver's
 // tensor path step for step (the same sanitisation, constants, updates and validity rules), in
 // float64 whatever the input type.

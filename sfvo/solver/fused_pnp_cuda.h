@@ -1,7 +1,9 @@
 #pragma once
 
-// The launch of the fused solver kernel, free of LibTorch so that nvcc compiles its translation
-// unit alone (fused_pnp.cpp is the LibTorch side).
+// The launch of the fused solver kernels, free of LibTorch so that nvcc compiles their
+// translation unit alone (fused_pnp.cpp is the LibTorch side).
+
+#include <cstddef>
 
 #include <cuda_runtime_api.h>
 
@@ -9,10 +11,21 @@
 
 namespace sfvo::fused {
 
-/// Queues the whole K-iteration solve of every problem on `stream`: one thread block per problem,
-/// no host synchronisation (capturable in a CUDA graph). Returns nullptr, or the CUDA error text
-/// of a failed launch. All pointers are device pointers.
-const char* launch_on_cuda(const ProblemView<float>& problems, cudaStream_t stream);
-const char* launch_on_cuda(const ProblemView<double>& problems, cudaStream_t stream);
+/// Thread blocks that share one problem: enough for about two correspondences per thread and
+/// direction, at most 32; 1 for problems of up to 512 correspondences a direction.
+int blocks_per_problem(int64_t correspondences);
+
+/// Bytes of zero-initialised device scratch that launch_on_cuda needs for `batch` problems over
+/// `blocks` blocks each (none for one block).
+std::size_t workspace_bytes(int64_t batch, int blocks);
+
+/// Queues the whole K-iteration solve of every problem on `stream`, with no host synchronisation
+/// (capturable in a CUDA graph). With one block per problem it is one kernel; with more, the
+/// blocks of a problem sum its correspondences and the last of them to finish takes the rotation
+/// and translation step: K + 1 kernels. `workspace` is workspace_bytes(...) of zeroed device
+/// memory (null for one block) and is left zeroed for the next call. Returns nullptr, or the CUDA
+/// error text of a failed launch. All pointers are device pointers.
+const char* launch_on_cuda(const ProblemView<float>& problems, int blocks, void* workspace, cudaStream_t stream);
+const char* launch_on_cuda(const ProblemView<double>& problems, int blocks, void* workspace, cudaStream_t stream);
 
 }  // namespace sfvo::fused

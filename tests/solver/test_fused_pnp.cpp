@@ -248,3 +248,38 @@ TEST_CASE("the fused CUDA kernel matches the host loop and the tensor solver", "
   CHECK(max_abs_diff(host.R_next_cur, kernel.R_next_cur.cpu()) < 1e-10);
   CHECK(max_abs_diff(host.t_next_cur, kernel.t_next_cur.cpu()) < 1e-9);
 }
+
+TEST_CASE("the fused CUDA kernel spread over several blocks per problem keeps the host loop's answers and flags",
+          "[solver][fused][cuda]") {
+  if (!cuda_or_skip()) return;
+  REQUIRE(fused_solver_has_cuda_kernel());
+  // The degenerate batch with every direction's 50 correspondences repeated to 1600: several
+  // blocks per problem (the 50 alone take one), so the shared sums and the last block's step run.
+  torch::Tensor R_init;
+  auto problem = mixed_batch(&R_init);
+  for (auto* c : {&problem.forward, &problem.backward}) {
+    c->points = c->points.repeat({1, 32, 1});
+    c->bearings = c->bearings.repeat({1, 32, 1});
+    c->rotation_weights = c->rotation_weights.repeat({1, 32});
+    c->translation_weights = c->translation_weights.repeat({1, 32});
+    c->mask = c->mask.repeat({1, 32});
+  }
+  REQUIRE(fused_solver_cuda_blocks(50) == 1);
+  REQUIRE(fused_solver_cuda_blocks(1600) > 1);
+  const torch::Device cuda(torch::kCUDA);
+  torch::NoGradGuard no_grad;
+  for (const int iterations : {1, 20}) {
+    INFO("K = " << iterations);
+    auto fused = solver_with(PnpImplementation::kFused, iterations);
+    const auto host = fused->forward(problem, R_init);
+    const auto kernel = fused->forward(converted(problem, cuda, torch::kFloat64), R_init.to(cuda));
+    const auto again = fused->forward(converted(problem, cuda, torch::kFloat64), R_init.to(cuda));
+    CHECK(torch::equal(host.valid, kernel.valid.cpu()));
+    CHECK(host.valid.sum().item<int64_t>() >= 3);  // the healthy problems solve
+    CHECK(max_abs_diff(host.R_next_cur, kernel.R_next_cur.cpu()) < 1e-10);
+    CHECK(max_abs_diff(host.t_next_cur, kernel.t_next_cur.cpu()) < 1e-9);
+    // The blocks' sums are added in a fixed order: a second solve is bit for bit the first.
+    CHECK(torch::equal(kernel.R_next_cur, again.R_next_cur));
+    CHECK(torch::equal(kernel.t_next_cur, again.t_next_cur));
+  }
+}

@@ -27,6 +27,10 @@ targets=()
 # SFVO_GPU_LEAN=5 (the shortest, for a lease nearly spent): the benchmark alone; e2e with CUDA
 # graphs, then attention. No tests, no profile.
 [ "${SFVO_GPU_LEAN:-}" = 5 ] && targets=(--target sfvo_bench)
+# SFVO_GPU_LEAN=6 (a lease of about 4 minutes): the project's own CUDA kernels against LibTorch's
+# layers in one run (e2e with CUDA graphs, and pnp, each with and without them), then the core,
+# solver and model [cuda] cases.
+[ "${SFVO_GPU_LEAN:-}" = 6 ] && targets=(--target sfvo_bench test_core test_solver test_model)
 if ! cmake --build build-gpu -j 16 "${targets[@]}" >"$out/build.log" 2>&1; then
   grep -E "error|Error" -A5 "$out/build.log" | head -60
   # The profiler's C++ API is the part most likely to differ in a new LibTorch, and unity batches
@@ -46,6 +50,17 @@ if [ "${SFVO_GPU_LEAN:-}" = 4 ] || [ "${SFVO_GPU_LEAN:-}" = 5 ]; then
     stage test_core 30 ./build-gpu/tests/core/test_core "[cuda]"
     stage test_model 60 ./build-gpu/tests/model/test_model "[cuda]"
   fi
+  rm -f "$out/configure.log" "$out/build.log"
+  exit 0
+fi
+if [ "${SFVO_GPU_LEAN:-}" = 6 ]; then
+  e2e=(./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16,fp16 --warmup 3 --iters 10 --cuda-graph --no-export)
+  # SFVO_PLAIN_INSTANCE_NORM=1: LibTorch's instance norm; SFVO_FUSED_PNP_BLOCKS=1: one block per problem.
+  stage bench_e2e 70 "${e2e[@]}"
+  stage bench_e2e_plain 70 env SFVO_PLAIN_INSTANCE_NORM=1 SFVO_FUSED_PNP_BLOCKS=1 "${e2e[@]}"
+  stage bench_pnp 40 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 10
+  stage bench_pnp_one_block 40 env SFVO_FUSED_PNP_BLOCKS=1 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 10
+  stage test_cuda 150 bash -c 'for t in core solver model; do ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -40; done'
   rm -f "$out/configure.log" "$out/build.log"
   exit 0
 fi

@@ -4,6 +4,7 @@ sfvo_add_library(sfvo_unimatch
     attention.cpp
     backbone.cpp
     input_padder.cpp
+    instance_norm.cpp
     matching.cpp
     options.cpp
     position.cpp
@@ -13,6 +14,17 @@ sfvo_add_library(sfvo_unimatch
     upsampler.cpp
   DEPS sfvo::checkpoint sfvo::core)
 add_library(sfvo::unimatch ALIAS sfvo_unimatch)
+
+# The fused instance-norm kernel: its own target, compiled by nvcc without LibTorch's headers
+# (instance_norm_cuda.h keeps LibTorch out of it), as the solver's kernel is.
+if(SFVO_CUDA_KERNELS)
+  add_library(sfvo_unimatch_cuda STATIC instance_norm_cuda.cu)
+  target_include_directories(sfvo_unimatch_cuda PUBLIC ${PROJECT_SOURCE_DIR})
+  target_compile_features(sfvo_unimatch_cuda PUBLIC cuda_std_17)
+  set_target_properties(sfvo_unimatch_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(sfvo_unimatch PRIVATE sfvo_unimatch_cuda)
+  target_compile_definitions(sfvo_unimatch PRIVATE SFVO_WITH_CUDA_KERNELS)
+endif()
 
 # Image in, correspondence files and pictures out: what sfvo_match adds on top.
 if(NOT SFVO_WITHOUT_OPENCV)

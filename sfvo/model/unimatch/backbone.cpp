@@ -1,17 +1,14 @@
 #include "sfvo/model/unimatch/backbone.h"
 
+#include "sfvo/model/unimatch/instance_norm.h"
+
 namespace sfvo::unimatch {
 namespace {
-
-namespace F = torch::nn::functional;
 
 torch::nn::Conv2d conv(int64_t in, int64_t out, int64_t kernel, int64_t stride, int64_t padding, bool bias) {
   return torch::nn::Conv2d(
       torch::nn::Conv2dOptions(in, out, kernel).stride(stride).padding(padding).bias(bias));
 }
-
-// nn.InstanceNorm2d(planes) without affine parameters or running statistics.
-torch::Tensor instance_norm(const torch::Tensor& x) { return F::instance_norm(x, F::InstanceNormFuncOptions().eps(1e-5)); }
 
 }  // namespace
 
@@ -29,9 +26,9 @@ ResidualBlockImpl::ResidualBlockImpl(int64_t in_planes, int64_t planes, int64_t 
 }
 
 torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
-  auto y = instance_norm(conv1->forward(x)).relu_();
-  y = instance_norm(conv2->forward(y)).relu_();
-  const auto skip = downsample_conv ? instance_norm(downsample_conv->forward(x)) : x;
+  auto y = instance_norm(conv1->forward(x), /*relu=*/true);
+  y = instance_norm(conv2->forward(y), /*relu=*/true);
+  const auto skip = downsample_conv ? instance_norm(downsample_conv->forward(x), /*relu=*/false) : x;
   return (skip + y).relu_();
 }
 
@@ -48,7 +45,7 @@ CNNEncoderImpl::CNNEncoderImpl(int64_t output_dim) {
 
 torch::Tensor CNNEncoderImpl::forward(const torch::Tensor& image) {
   TORCH_CHECK(image.dim() == 4 && image.size(1) == 3, "CNNEncoder: expected [B, 3, H, W], got ", image.sizes());
-  auto x = instance_norm(conv1->forward(image)).relu_();  // [B, 64, H/2, W/2]
+  auto x = instance_norm(conv1->forward(image), /*relu=*/true);  // [B, 64, H/2, W/2]
   x = layer1->forward(x);                                         // [B, 64, H/2, W/2]
   x = layer2->forward(x);                                         // [B, 96, H/4, W/4]
   x = layer3->forward(x);                                         // [B, 128, H/8, W/8]
