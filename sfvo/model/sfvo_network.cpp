@@ -126,6 +126,10 @@ StereoMatch SfvoNetworkImpl::match_stereo(const torch::Tensor& left, const torch
   return {out.propagated, out.feature0};
 }
 
+torch::Tensor SfvoNetworkImpl::flow_features(const torch::Tensor& left) {
+  return flow->backbone_features(left, unimatch::Task::kFlow);
+}
+
 SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
   check_inputs(in, options_.size_divisor(), /*with_right=*/true);
   const int64_t b = in.left_t.size(0);
@@ -158,11 +162,13 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   flow_request.full_resolution = false;
   flow_request.bidirectional = true;
   flow_request.task = unimatch::Task::kFlow;
+  flow_request.image0_features = in.flow_features_t;
   const auto flow_out = flow->forward(in.left_t, in.left_t1, flow_request);
   stage_done("flow");
 
   const auto fp32 = [&](const torch::Tensor& t) { return t.to(options.dtype()); };
   SfvoOutput out;
+  out.flow_features_t1 = flow_out.backbone_features.narrow(0, b, b);
   FrameEvidence frame_t, frame_t1;
   {
     // Geometry and solver in float32 even under mixed precision: depth from small disparities,

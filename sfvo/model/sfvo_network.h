@@ -48,6 +48,10 @@ struct SfvoInputs {
   torch::Tensor intrinsics;
   torch::Tensor baseline_m;
   torch::Tensor R_init, t_init;
+  /// Optional: the flow model's CNN features of left_t, as the previous pair's
+  /// SfvoOutput::flow_features_t1 returned them; the flow pass then runs its backbone on left_t1
+  /// alone. [B, C, h, w].
+  torch::Tensor flow_features_t;
   /// Run the solver (training); false leaves SfvoOutput::pose empty for callers that solve
   /// themselves (the odometry, warm-started frame to frame).
   bool solve = true;
@@ -70,6 +74,7 @@ struct SfvoOutput {
   DenseCorrespondences correspondences;     ///< [B, h*w, ...] both directions (dense_correspondences.h)
   ConfidenceMaps confidence;                ///< [B, 1, h, w] each
   PnpSolution pose;                         ///< T_t1_t: X_{t+1} = R X_t + t (empty unless inputs.solve)
+  torch::Tensor flow_features_t1;           ///< [B, C, h, w] flow CNN features of left t+1 (next pair's flow_features_t)
 };
 
 /// The bidirectional PnP problem of a forward pass: its dense correspondences weighted by its
@@ -89,6 +94,11 @@ class SfvoNetworkImpl : public torch::nn::Module {
 
   /// Stereo of one frame. Shapes: left, right [B, 3, H, W] in [0, 255].
   StereoMatch match_stereo(const torch::Tensor& left, const torch::Tensor& right);
+
+  /// The flow model's CNN features of one left image, as SfvoInputs::flow_features_t takes them
+  /// (for the first pair of a sequence; later pairs return them). Shapes: [B, 3, H, W] in
+  /// [0, 255] -> [B, C, H/8, W/8].
+  torch::Tensor flow_features(const torch::Tensor& left);
 
   /// forward() with both frames' stereo given (frame by frame over a sequence each frame's
   /// stereo runs once, not twice); inputs.right_t and right_t1 are not used and may be undefined.

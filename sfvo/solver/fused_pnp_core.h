@@ -15,6 +15,15 @@
 #define SFVO_HOST_DEVICE
 #endif
 
+// Fully unrolled loops over the small matrices' indices keep them in registers on the GPU; with a
+// runtime index they would live in local memory, and one thread's step of an iteration waits on
+// it (the step is the serial part of the kernel).
+#if defined(__CUDA_ARCH__)
+#define SFVO_UNROLL _Pragma("unroll")
+#else
+#define SFVO_UNROLL
+#endif
+
 namespace sfvo::fused {
 
 constexpr double kMaxPointNorm = 1e6;  // metres; farther points count as non-finite (overflow guard)
@@ -101,7 +110,8 @@ SFVO_HOST_DEVICE inline bool load_sample(const DirectionView<T>& d, int64_t prob
   const double bearing_norm = square_root(bearing_sq);
   ok = ok && largest < kMaxPointNorm && bearing_norm > kTinyNorm;
   if (!ok) return false;
-  for (int c = 0; c < 3; ++c) s.b[c] /= bearing_norm;
+  const double inverse_norm = 1.0 / bearing_norm;  // one division, not three (it runs per sample and iteration)
+  for (int c = 0; c < 3; ++c) s.b[c] *= inverse_norm;
   s.wr = wr > 0 ? wr : 0;
   s.wt = wt > 0 ? wt : 0;
   return s.wr > 0 || s.wt > 0;
@@ -132,7 +142,9 @@ SFVO_HOST_DEVICE inline void add_constants(const Sample& s, bool forward, double
 
 SFVO_HOST_DEVICE inline void normalize_or_zero(double* v) {
   const double norm = square_root(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  for (int c = 0; c < 3; ++c) v[c] = norm > kTinyNorm ? v[c] / norm : 0.0;
+  const bool usable = norm > kTinyNorm;
+  const double inverse_norm = usable ? 1.0 / norm : 0.0;
+  for (int c = 0; c < 3; ++c) v[c] = usable ? v[c] * inverse_norm : 0.0;
 }
 
 /// Adds w^r c a^T to the Wahba matrix H (row-major 3x3) for the current R (row-major), t:
@@ -168,17 +180,17 @@ SFVO_HOST_DEVICE inline void add_rotation_term(const Sample& s, bool forward, co
 /// power iterations would not separate them.
 template <int n>
 SFVO_HOST_DEVICE inline void jacobi_eigen(double (&A)[n][n], double (&V)[n][n]) {
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) V[i][j] = i == j ? 1.0 : 0.0;
+  SFVO_UNROLL for (int i = 0; i < n; ++i)
+    SFVO_UNROLL for (int j = 0; j < n; ++j) V[i][j] = i == j ? 1.0 : 0.0;
   for (int sweep = 0; sweep < 32; ++sweep) {
     double off = 0, diagonal = 0;
-    for (int p = 0; p < n; ++p) {
+    SFVO_UNROLL for (int p = 0; p < n; ++p) {
       diagonal += A[p][p] * A[p][p];
-      for (int q = p + 1; q < n; ++q) off += A[p][q] * A[p][q];
+      SFVO_UNROLL for (int q = p + 1; q < n; ++q) off += A[p][q] * A[p][q];
     }
     if (!(off > 1e-32 * diagonal)) break;  // converged to float64 precision (also for A = 0)
-    for (int p = 0; p < n; ++p) {
-      for (int q = p + 1; q < n; ++q) {
+    SFVO_UNROLL for (int p = 0; p < n; ++p) {
+      SFVO_UNROLL for (int q = p + 1; q < n; ++q) {
         const double apq = A[p][q];
         if (apq == 0) continue;
         const double theta = (A[q][q] - A[p][p]) / (2.0 * apq);
@@ -187,17 +199,17 @@ SFVO_HOST_DEVICE inline void jacobi_eigen(double (&A)[n][n], double (&V)[n][n]) 
                                                          : (theta >= 0 ? 1.0 : -1.0) /
                                                                (magnitude(theta) + square_root(theta * theta + 1.0));
         const double c = 1.0 / square_root(tangent * tangent + 1.0), s = tangent * c;
-        for (int k = 0; k < n; ++k) {
+        SFVO_UNROLL for (int k = 0; k < n; ++k) {
           const double akp = A[k][p], akq = A[k][q];
           A[k][p] = c * akp - s * akq;
           A[k][q] = s * akp + c * akq;
         }
-        for (int k = 0; k < n; ++k) {
+        SFVO_UNROLL for (int k = 0; k < n; ++k) {
           const double apk = A[p][k], aqk = A[q][k];
           A[p][k] = c * apk - s * aqk;
           A[q][k] = s * apk + c * aqk;
         }
-        for (int k = 0; k < n; ++k) {
+        SFVO_UNROLL for (int k = 0; k < n; ++k) {
           const double vkp = V[k][p], vkq = V[k][q];
           V[k][p] = c * vkp - s * vkq;
           V[k][q] = s * vkp + c * vkq;
@@ -220,14 +232,17 @@ SFVO_HOST_DEVICE inline void wahba_rotation(const double* H, double* R) {
     for (int j = 0; j < 3; ++j) K[1 + i][1 + j] = H[3 * i + j] + H[3 * j + i] - (i == j ? trace : 0.0);
   }
   jacobi_eigen<4>(K, V);
-  int top = 0;
-  for (int i = 1; i < 4; ++i)
-    if (K[i][i] > K[top][top]) top = i;
-  double q[4], length = 0;
-  for (int i = 0; i < 4; ++i) {
-    q[i] = V[i][top];
-    length += q[i] * q[i];
+  // The eigenvector of the largest eigenvalue (the first of equals), chosen without indexing V
+  // by a runtime value.
+  double q[4], largest = K[0][0], length = 0;
+  SFVO_UNROLL for (int i = 0; i < 4; ++i) q[i] = V[i][0];
+  SFVO_UNROLL for (int j = 1; j < 4; ++j) {
+    if (K[j][j] > largest) {
+      largest = K[j][j];
+      SFVO_UNROLL for (int i = 0; i < 4; ++i) q[i] = V[i][j];
+    }
   }
+  SFVO_UNROLL for (int i = 0; i < 4; ++i) length += q[i] * q[i];
   length = square_root(length);
   for (int i = 0; i < 4; ++i) q[i] = length > 0 ? q[i] / length : (i == 0 ? 1.0 : 0.0);
   const double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -251,8 +266,8 @@ SFVO_HOST_DEVICE inline void singular_values(const double* H, double* s) {
     for (int j = 0; j < 3; ++j) G[i][j] = H[i] * H[j] + H[3 + i] * H[3 + j] + H[6 + i] * H[6 + j];
   jacobi_eigen<3>(G, V);
   for (int i = 0; i < 3; ++i) s[i] = square_root(G[i][i] > 0 ? G[i][i] : 0.0);
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j)
+  SFVO_UNROLL for (int i = 0; i < 3; ++i)
+    SFVO_UNROLL for (int j = i + 1; j < 3; ++j)
       if (s[j] > s[i]) {
         const double swap = s[i];
         s[i] = s[j];

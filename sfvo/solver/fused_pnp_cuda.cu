@@ -6,7 +6,7 @@ namespace {
 constexpr int kThreads = 256;
 constexpr int kWarps = kThreads / 32;
 constexpr int kMaxBlocksPerProblem = 32;
-constexpr int kSamplesPerThread = 2;
+constexpr int kSamplesPerThread = 1;
 
 // Sums each thread's `count` values over the block into out[count] (shared memory). The order of
 // the additions is fixed, so the result is the same on every run.

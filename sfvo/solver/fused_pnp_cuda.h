@@ -11,8 +11,8 @@
 
 namespace sfvo::fused {
 
-/// Thread blocks that share one problem: enough for about two correspondences per thread and
-/// direction, at most 32; 1 for problems of up to 512 correspondences a direction.
+/// Thread blocks that share one problem: enough for one correspondence per thread and direction,
+/// at most 32; 1 for problems of up to 256 correspondences a direction.
 int blocks_per_problem(int64_t correspondences);
 
 /// Bytes of zero-initialised device scratch that launch_on_cuda needs for `batch` problems over

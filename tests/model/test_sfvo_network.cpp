@@ -248,6 +248,30 @@ TEST_CASE("reusing each frame's stereo gives the poses of the full forward pass"
                     Catch::Contains("stereo_t1"));
 }
 
+TEST_CASE("reusing the previous pair's flow features gives the flow and poses of the full pass", "[model][sfvo]") {
+  torch::manual_seed(6);
+  SfvoNetwork net(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  net->eval();
+  torch::NoGradGuard no_grad;
+  auto scene = sfvo::test::plane_scene(64, 128, 6.0, 0.4, 8);
+  const auto full = net->forward(scene.inputs);
+  // What the previous pair returned for its left t+1, which is this pair's left t.
+  auto cached = scene.inputs;
+  cached.flow_features_t = net->flow_features(scene.inputs.left_t);
+  const auto reused = net->forward(cached);
+  REQUIRE(reused.flow_features_t1.sizes() == cached.flow_features_t.sizes());
+  CHECK(sfvo::test::max_abs_diff(reused.flow_forward, full.flow_forward) < 1e-4);
+  CHECK(sfvo::test::max_abs_diff(reused.flow_backward, full.flow_backward) < 1e-4);
+  CHECK(sfvo::test::max_abs_diff(reused.pose.t_next_cur, full.pose.t_next_cur) < 1e-5);
+  // The features it returns for left t+1 are the ones a pass starting there would compute.
+  CHECK(sfvo::test::max_abs_diff(reused.flow_features_t1, net->flow_features(scene.inputs.left_t1)) < 1e-5);
+  // Features of another image change the flow: the cache is used, not ignored.
+  cached.flow_features_t = net->flow_features(scene.inputs.left_t1);
+  CHECK(sfvo::test::max_abs_diff(net->forward(cached).flow_forward, full.flow_forward) > 1e-2);
+  cached.flow_features_t = cached.flow_features_t.narrow(3, 0, 4);
+  CHECK_THROWS_WITH(net->forward(cached), Catch::Contains("image0_features"));
+}
+
 TEST_CASE("under bf16 autocast the head gives float32 maps near the fp32 ones, and a finite pose", "[model][sfvo][cuda]") {
   if (!sfvo::test::cuda_or_skip()) return;
   at::globalContext().setAllowTF32CuBLAS(false);

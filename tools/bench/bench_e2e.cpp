@@ -1,5 +1,6 @@
 // sfvo_bench e2e: the steady-state cost per frame of SFVO over a sequence, as the odometry runs it:
-// each new frame's stereo once (frame t's is kept from the step before), the bidirectional flow,
+// each new frame's stereo once (frame t's is kept from the step before, and the C++ network rows
+// keep its flow CNN features too), the bidirectional flow,
 // the correspondences, the confidence head and the PnP warm-started from the previous motion.
 // Per precision it prints
 //   network   the C++ network, one synchronisation per frame: the latency a caller sees;
@@ -82,11 +83,13 @@ Measurement time_frames(const torch::Device& device, int warmup, int iters, Step
 // stereo of the previous one, warm-started from the previous motion.
 class NetworkSequence {
  public:
-  NetworkSequence(model::SfvoNetwork network, const Frames& frames) : network_(std::move(network)), frames_(frames) {
+  NetworkSequence(model::SfvoNetwork network, const Frames& frames, bool reuse_flow_features)
+      : network_(std::move(network)), frames_(frames), reuse_flow_features_(reuse_flow_features) {
     const auto options = frames.l(0).options();
     R_ = torch::eye(3, options).unsqueeze(0);
     t_ = torch::zeros({1, 3}, options);
     kept_ = network_->match_stereo(frames.l(0), frames.r(0));
+    flow_features_ = network_->flow_features(frames.l(0));
   }
 
   void step(int64_t k) {
@@ -98,10 +101,12 @@ class NetworkSequence {
     in.baseline_m = frames_.baseline;
     in.R_init = R_;
     in.t_init = t_;
+    if (reuse_flow_features_) in.flow_features_t = flow_features_;
     const auto out = network_->forward_with_stereo(in, kept_, next);
     R_ = out.pose.R_next_cur;
     t_ = out.pose.t_next_cur;
     kept_ = next;
+    flow_features_ = out.flow_features_t1;
   }
 
  private:
@@ -109,6 +114,8 @@ class NetworkSequence {
   const Frames& frames_;
   torch::Tensor R_, t_;
   model::StereoMatch kept_;
+  bool reuse_flow_features_;
+  torch::Tensor flow_features_;  // the flow model's CNN features of the last left image
 };
 
 void print_operator_count(const Size& size, const std::string& precision, const OperatorCount& count,
@@ -159,6 +166,7 @@ int run_e2e(int argc, char** argv) {
       ("iters", "timed frames", cxxopts::value<int>()->default_value("30"))
       ("tf32", "allow TF32 matmuls/convolutions on CUDA for fp32")
       ("no-export", "skip the exported TorchScript model")
+      ("recompute-flow-features", "recompute the flow CNN features of frame t (the C++ network rows keep frame t+1's)")
       ("cuda-graph", "also time a CUDA graph replay of each frame's step")
       ("profile", "write a profiler trace of the network per precision to PREFIX.<precision>.json",
        cxxopts::value<std::string>())
@@ -170,6 +178,7 @@ int run_e2e(int argc, char** argv) {
   const auto device = pick_device(args["device"].as<std::string>());
   configure_cuda_math(args.count("tf32") > 0);
   const int warmup = args["warmup"].as<int>(), iters = args["iters"].as<int>();
+  const bool reuse_flow_features = args.count("recompute-flow-features") == 0;
   if (warmup < 0 || iters < 1) throw InputError("expected --warmup >= 0 and --iters >= 1");
   if (args["frames"].as<int64_t>() < 2) throw InputError("expected --frames >= 2");
   if (args.count("profile") && !kernel_profiler_available()) {
@@ -201,7 +210,7 @@ int run_e2e(int argc, char** argv) {
     for (const auto& precision : split(args["precisions"].as<std::string>())) {
       if (precision != "fp32" && !device.is_cuda()) continue;
       with_precision(precision, [&] {
-        NetworkSequence sequence(network, frames);
+        NetworkSequence sequence(network, frames, reuse_flow_features);
         print_row("network", size, precision, time_frames(device, warmup, iters, [&](int64_t k) { sequence.step(k); }),
                   device);
 
@@ -330,7 +339,8 @@ int run_e2e(int argc, char** argv) {
       for (const auto& precision : split(args["precisions"].as<std::string>())) {
         with_precision(precision, [&] {
           const auto graph =
-              time_cuda_graph_step(graph_network, frames.left, frames.right, frames.intrinsics, frames.baseline, warmup, iters);
+              time_cuda_graph_step(graph_network, frames.left, frames.right, frames.intrinsics, frames.baseline, warmup, iters,
+                                   reuse_flow_features);
           if (graph.error.empty()) {
             print_row("graph", size, precision, {graph.ms_per_frame, graph.peak_mib, {}}, device);
           } else {

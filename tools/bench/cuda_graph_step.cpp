@@ -38,7 +38,7 @@ GraphTiming time_cuda_graph(const std::function<void()>& step, const std::functi
 
 GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<torch::Tensor>& left,
                                  const std::vector<torch::Tensor>& right, const torch::Tensor& intrinsics,
-                                 const torch::Tensor& baseline, int warmup, int iters) {
+                                 const torch::Tensor& baseline, int warmup, int iters, bool reuse_flow_features) {
   const auto device = left.front().device();
   const auto options = left.front().options();
   const auto frame = [&](const std::vector<torch::Tensor>& v, int64_t k) { return v[k % v.size()]; };
@@ -46,8 +46,9 @@ GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<
   auto left_t = frame(left, 0).clone(), left_t1 = frame(left, 1).clone(), right_t1 = frame(right, 1).clone();
   const auto first = network->match_stereo(frame(left, 0), frame(right, 0));
   auto disparity_t = first.disparity.clone(), features_t = first.features.clone();
+  auto flow_features_t = network->flow_features(frame(left, 0)).clone();
   auto R = torch::eye(3, options).unsqueeze(0), t = torch::zeros({1, 3}, options);
-  torch::Tensor next_disparity, next_features, R_out, t_out;
+  torch::Tensor next_disparity, next_features, next_flow_features, R_out, t_out;
   const auto step = [&] {
     const auto next = network->match_stereo(left_t1, right_t1);
     model::SfvoInputs in;
@@ -57,9 +58,11 @@ GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<
     in.baseline_m = baseline;
     in.R_init = R;
     in.t_init = t;
+    if (reuse_flow_features) in.flow_features_t = flow_features_t;
     const auto out = network->forward_with_stereo(in, {disparity_t, features_t}, next);
     next_disparity = next.disparity;
     next_features = next.features;
+    next_flow_features = out.flow_features_t1;
     R_out = out.pose.R_next_cur;
     t_out = out.pose.t_next_cur;
   };
@@ -70,6 +73,7 @@ GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<
     right_t1.copy_(frame(right, k));
     disparity_t.copy_(next_disparity);
     features_t.copy_(next_features);
+    flow_features_t.copy_(next_flow_features);
     R.copy_(R_out);
     t.copy_(t_out);
   };

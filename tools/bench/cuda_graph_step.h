@@ -27,8 +27,10 @@ GraphTiming time_cuda_graph(const std::function<void()>& step, const std::functi
 /// One frame's step of the odometry loop (stereo of the new frame, the pair with the kept stereo of
 /// the previous one, the PnP warm-started from the previous motion) through `time_cuda_graph`, over
 /// the sequence `left`/`right` ([1, 3, H, W] each, on the GPU). Under the caller's autocast, if any.
+/// `reuse_flow_features`: the flow model's CNN features of the new left image are kept for the next
+/// step (false: recomputed, as before they were kept).
 GraphTiming time_cuda_graph_step(model::SfvoNetwork& network, const std::vector<torch::Tensor>& left,
                                  const std::vector<torch::Tensor>& right, const torch::Tensor& intrinsics,
-                                 const torch::Tensor& baseline, int warmup, int iters);
+                                 const torch::Tensor& baseline, int warmup, int iters, bool reuse_flow_features);
 
 }  // namespace sfvo::bench

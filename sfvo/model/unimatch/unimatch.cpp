@@ -36,6 +36,12 @@ torch::Tensor UniMatchImpl::position_encoding(int64_t h, int64_t w, const torch:
   });
 }
 
+torch::Tensor UniMatchImpl::backbone_features(const torch::Tensor& image, std::optional<Task> task) {
+  TORCH_CHECK(image.dim() == 4 && image.size(1) == 3 && image.is_floating_point(),
+              "UniMatch::backbone_features: expected a floating-point image [B, 3, H, W], got ", image.sizes());
+  return backbone->forward(task.value_or(options_.task) == Task::kFlow ? normalize_imagenet(image) : image);
+}
+
 MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tensor& image1,
                                   const MatchRequest& request) {
   const Task task = request.task.value_or(options_.task);
@@ -56,11 +62,22 @@ MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tens
 
   MatchOutput out;
   const int64_t b = image0.size(0);
-  const auto images = flow ? normalize_imagenet(torch::cat({image0, image1}, 0)) : torch::cat({image0, image1}, 0);
-  out.backbone_features = backbone->forward(images);  // [2B, C, h, w]
+  if (request.image0_features.defined()) {
+    const auto& given = request.image0_features;
+    TORCH_CHECK(given.dim() == 4 && given.size(0) == b && given.size(1) == options_.feature_channels &&
+                    given.size(2) == image0.size(2) / 8 && given.size(3) == image0.size(3) / 8 &&
+                    given.device() == image0.device(),
+                "UniMatch: expected image0_features [", b, ", ", options_.feature_channels, ", ", image0.size(2) / 8,
+                ", ", image0.size(3) / 8, "] on ", image0.device(), ", got ", given.sizes(), " on ", given.device());
+    const auto computed = backbone_features(image1, task);  // [B, C, h, w]
+    out.backbone_features = torch::cat({given.to(computed.scalar_type()), computed}, 0);  // [2B, C, h, w]
+  } else {
+    const auto images = flow ? normalize_imagenet(torch::cat({image0, image1}, 0)) : torch::cat({image0, image1}, 0);
+    out.backbone_features = backbone->forward(images);  // [2B, C, h, w]
+  }
   const int64_t h = out.backbone_features.size(2), w = out.backbone_features.size(3);
 
-  const auto pos = position_encoding(h, w, images.device());  // [C, h, w]
+  const auto pos = position_encoding(h, w, image0.device());  // [C, h, w]
   const auto transformed = transformer->forward(out.backbone_features.narrow(0, 0, b) + pos,
                                                 out.backbone_features.narrow(0, b, b) + pos, task);
   out.feature0 = transformed.feature0;

@@ -21,6 +21,10 @@ struct MatchRequest {
   /// The task of this pass when not the model's own: a unified model (one set of weights, as
   /// UniMatch trains it) matches both stereo and flow, only the attention and matching differ.
   std::optional<Task> task;
+  /// image0's backbone features from an earlier pass (optional; backbone_features() of it):
+  /// the backbone then runs on image1 alone. Over a sequence, frame t+1's image1 is the next
+  /// pair's image0. Shapes: [B, C, h, w].
+  torch::Tensor image0_features;
 };
 
 /// The stages of one UniMatch forward pass. B' = 2B for bidirectional flow (forward first), else B.
@@ -44,6 +48,11 @@ class UniMatchImpl : public torch::nn::Module {
   /// images already normalised with normalize_imagenet (as upstream's data loaders do).
   /// Shapes: image0, image1 [B, 3, H, W] float, H and W multiples of options().size_divisor().
   MatchOutput forward(const torch::Tensor& image0, const torch::Tensor& image1, const MatchRequest& request = {});
+
+  /// The backbone's features of `image` as forward() computes them for `task` (the model's own
+  /// when unset): the input of MatchRequest::image0_features. Images as forward() takes them.
+  /// Shapes: [B, 3, H, W] -> [B, C, H/8, W/8].
+  torch::Tensor backbone_features(const torch::Tensor& image, std::optional<Task> task = {});
 
   const UniMatchOptions& options() const { return options_; }
 
