@@ -175,70 +175,141 @@ SFVO_HOST_DEVICE inline void add_rotation_term(const Sample& s, bool forward, co
     for (int j = 0; j < 3; ++j) H[3 * i + j] += s.wr * c[i] * a[j];
 }
 
-/// Eigen-decomposition of a symmetric n x n matrix by cyclic Jacobi rotations: A ends diagonal
+/// The Jacobi rotation (c, s) that zeroes A[p][q] of a symmetric matrix, by the smaller angle
+/// (below 45 degrees), from app = A[p][p], aqq = A[q][q], apq = A[p][q] != 0.
+SFVO_HOST_DEVICE inline void jacobi_rotation(double app, double aqq, double apq, double& c, double& s) {
+  const double theta = (aqq - app) / (2.0 * apq);
+  // The smaller root of t^2 + 2 theta t - 1 = 0.
+  const double tangent = magnitude(theta) > 1e150
+                             ? 0.5 / theta
+                             : (theta >= 0 ? 1.0 : -1.0) / (magnitude(theta) + square_root(theta * theta + 1.0));
+  c = 1.0 / square_root(tangent * tangent + 1.0);
+  s = tangent * c;
+}
+
+/// A <- J^T A J and V <- V J for the rotation J of (p, q) (compile-time indices keep A and V in
+/// registers on the GPU).
+template <int n, int p, int q>
+SFVO_HOST_DEVICE inline void apply_jacobi_rotation(double (&A)[n][n], double (&V)[n][n], double c, double s) {
+  SFVO_UNROLL for (int k = 0; k < n; ++k) {
+    const double akp = A[k][p], akq = A[k][q];
+    A[k][p] = c * akp - s * akq;
+    A[k][q] = s * akp + c * akq;
+  }
+  SFVO_UNROLL for (int k = 0; k < n; ++k) {
+    const double apk = A[p][k], aqk = A[q][k];
+    A[p][k] = c * apk - s * aqk;
+    A[q][k] = s * apk + c * aqk;
+  }
+  SFVO_UNROLL for (int k = 0; k < n; ++k) {
+    const double vkp = V[k][p], vkq = V[k][q];
+    V[k][p] = c * vkp - s * vkq;
+    V[k][q] = s * vkp + c * vkq;
+  }
+}
+
+template <int n, int p, int q>
+SFVO_HOST_DEVICE inline void jacobi_step(double (&A)[n][n], double (&V)[n][n]) {
+  if (A[p][q] == 0) return;
+  double c, s;
+  jacobi_rotation(A[p][p], A[q][q], A[p][q], c, s);
+  apply_jacobi_rotation<n, p, q>(A, V, c, s);
+}
+
+/// One round of two rotations on disjoint index pairs. Neither changes the entries the other's
+/// angle is computed from, so both angles come from the same A: two independent chains of
+/// divisions and square roots, not one twice as long (they are most of a GPU thread's step).
+template <int p1, int q1, int p2, int q2>
+SFVO_HOST_DEVICE inline void jacobi_round(double (&A)[4][4], double (&V)[4][4]) {
+  const bool first = A[p1][q1] != 0, second = A[p2][q2] != 0;
+  double c1 = 1, s1 = 0, c2 = 1, s2 = 0;
+  if (first) jacobi_rotation(A[p1][p1], A[q1][q1], A[p1][q1], c1, s1);
+  if (second) jacobi_rotation(A[p2][p2], A[q2][q2], A[p2][q2], c2, s2);
+  if (first) apply_jacobi_rotation<4, p1, q1>(A, V, c1, s1);
+  if (second) apply_jacobi_rotation<4, p2, q2>(A, V, c2, s2);
+}
+
+/// Whether the off-diagonal of symmetric A is negligible against its diagonal at float64
+/// precision (also true for A = 0).
+template <int n>
+SFVO_HOST_DEVICE inline bool is_diagonal(const double (&A)[n][n]) {
+  double off = 0, diagonal = 0;
+  SFVO_UNROLL for (int p = 0; p < n; ++p) {
+    diagonal += A[p][p] * A[p][p];
+    SFVO_UNROLL for (int q = p + 1; q < n; ++q) off += A[p][q] * A[p][q];
+  }
+  return !(off > 1e-32 * diagonal);
+}
+
+/// Eigen-decomposition of a symmetric 3 x 3 matrix by cyclic Jacobi rotations: A ends diagonal
 /// (the eigenvalues), V's columns are the eigenvectors. Exact for repeated eigenvalues, where
 /// power iterations would not separate them.
-template <int n>
-SFVO_HOST_DEVICE inline void jacobi_eigen(double (&A)[n][n], double (&V)[n][n]) {
-  SFVO_UNROLL for (int i = 0; i < n; ++i)
-    SFVO_UNROLL for (int j = 0; j < n; ++j) V[i][j] = i == j ? 1.0 : 0.0;
-  for (int sweep = 0; sweep < 32; ++sweep) {
-    double off = 0, diagonal = 0;
-    SFVO_UNROLL for (int p = 0; p < n; ++p) {
-      diagonal += A[p][p] * A[p][p];
-      SFVO_UNROLL for (int q = p + 1; q < n; ++q) off += A[p][q] * A[p][q];
-    }
-    if (!(off > 1e-32 * diagonal)) break;  // converged to float64 precision (also for A = 0)
-    SFVO_UNROLL for (int p = 0; p < n; ++p) {
-      SFVO_UNROLL for (int q = p + 1; q < n; ++q) {
-        const double apq = A[p][q];
-        if (apq == 0) continue;
-        const double theta = (A[q][q] - A[p][p]) / (2.0 * apq);
-        // The smaller root of t^2 + 2 theta t - 1 = 0 (rotation angle below 45 degrees).
-        const double tangent = magnitude(theta) > 1e150 ? 0.5 / theta
-                                                         : (theta >= 0 ? 1.0 : -1.0) /
-                                                               (magnitude(theta) + square_root(theta * theta + 1.0));
-        const double c = 1.0 / square_root(tangent * tangent + 1.0), s = tangent * c;
-        SFVO_UNROLL for (int k = 0; k < n; ++k) {
-          const double akp = A[k][p], akq = A[k][q];
-          A[k][p] = c * akp - s * akq;
-          A[k][q] = s * akp + c * akq;
-        }
-        SFVO_UNROLL for (int k = 0; k < n; ++k) {
-          const double apk = A[p][k], aqk = A[q][k];
-          A[p][k] = c * apk - s * aqk;
-          A[q][k] = s * apk + c * aqk;
-        }
-        SFVO_UNROLL for (int k = 0; k < n; ++k) {
-          const double vkp = V[k][p], vkq = V[k][q];
-          V[k][p] = c * vkp - s * vkq;
-          V[k][q] = s * vkp + c * vkq;
-        }
-      }
-    }
+SFVO_HOST_DEVICE inline void jacobi_eigen(double (&A)[3][3], double (&V)[3][3]) {
+  SFVO_UNROLL for (int i = 0; i < 3; ++i)
+    SFVO_UNROLL for (int j = 0; j < 3; ++j) V[i][j] = i == j ? 1.0 : 0.0;
+  for (int sweep = 0; sweep < 32 && !is_diagonal(A); ++sweep) {
+    jacobi_step<3, 0, 1>(A, V);
+    jacobi_step<3, 0, 2>(A, V);
+    jacobi_step<3, 1, 2>(A, V);
+  }
+}
+
+/// The same for 4 x 4, by the round-robin order (0,1)(2,3), (0,2)(1,3), (0,3)(1,2), from the
+/// basis V holds on entry (A given in it: V^T A_original V); V ends as the eigenvectors.
+SFVO_HOST_DEVICE inline void jacobi_eigen(double (&A)[4][4], double (&V)[4][4]) {
+  for (int sweep = 0; sweep < 32 && !is_diagonal(A); ++sweep) {
+    jacobi_round<0, 1, 2, 3>(A, V);
+    jacobi_round<0, 2, 1, 3>(A, V);
+    jacobi_round<0, 3, 1, 2>(A, V);
   }
 }
 
 /// The rotation maximising tr(R^T H) (Wahba; procrustes_rotation's, see procrustes.h): the unit
-/// quaternion of Horn's K(H) with the largest eigenvalue.
-SFVO_HOST_DEVICE inline void wahba_rotation(const double* H, double* R) {
+/// quaternion of Horn's K(H) with the largest eigenvalue. `basis` (row-major 4 x 4, may be null):
+/// the eigenvectors of the previous call, where the Jacobi sweeps start and which they are left
+/// in. Between iterations of a solve H changes little, so K in that basis is nearly diagonal
+/// already and takes fewer sweeps; null (or K = 0) starts from the identity.
+SFVO_HOST_DEVICE inline void wahba_rotation(const double* H, double* R, double* basis = nullptr) {
   const double trace = H[0] + H[4] + H[8];
   const double d[3] = {H[5] - H[7], H[6] - H[2], H[1] - H[3]};
-  double K[4][4], V[4][4];
+  double K[4][4], V[4][4], A[4][4];
   K[0][0] = trace;
-  for (int i = 0; i < 3; ++i) {
+  SFVO_UNROLL for (int i = 0; i < 3; ++i) {
     K[0][1 + i] = -d[i];
     K[1 + i][0] = -d[i];
-    for (int j = 0; j < 3; ++j) K[1 + i][1 + j] = H[3 * i + j] + H[3 * j + i] - (i == j ? trace : 0.0);
+    SFVO_UNROLL for (int j = 0; j < 3; ++j) K[1 + i][1 + j] = H[3 * i + j] + H[3 * j + i] - (i == j ? trace : 0.0);
   }
-  jacobi_eigen<4>(K, V);
+  bool K_zero = true;
+  SFVO_UNROLL for (int i = 0; i < 4; ++i)
+    SFVO_UNROLL for (int j = 0; j < 4; ++j) K_zero = K_zero && K[i][j] == 0;
+  const bool warm = basis != nullptr && !K_zero;
+  SFVO_UNROLL for (int i = 0; i < 4; ++i)
+    SFVO_UNROLL for (int j = 0; j < 4; ++j) V[i][j] = warm ? basis[4 * i + j] : (i == j ? 1.0 : 0.0);
+  if (warm) {
+    double KV[4][4];  // A = V^T K V
+    SFVO_UNROLL for (int i = 0; i < 4; ++i)
+      SFVO_UNROLL for (int j = 0; j < 4; ++j)
+        KV[i][j] = K[i][0] * V[0][j] + K[i][1] * V[1][j] + K[i][2] * V[2][j] + K[i][3] * V[3][j];
+    SFVO_UNROLL for (int i = 0; i < 4; ++i)
+      SFVO_UNROLL for (int j = 0; j < 4; ++j)
+        A[i][j] = V[0][i] * KV[0][j] + V[1][i] * KV[1][j] + V[2][i] * KV[2][j] + V[3][i] * KV[3][j];
+    SFVO_UNROLL for (int i = 0; i < 4; ++i)  // exactly symmetric, as K is
+      SFVO_UNROLL for (int j = i + 1; j < 4; ++j) A[j][i] = A[i][j];
+  } else {
+    SFVO_UNROLL for (int i = 0; i < 4; ++i)
+      SFVO_UNROLL for (int j = 0; j < 4; ++j) A[i][j] = K[i][j];
+  }
+  jacobi_eigen(A, V);
+  if (basis != nullptr)
+    SFVO_UNROLL for (int i = 0; i < 4; ++i)
+      SFVO_UNROLL for (int j = 0; j < 4; ++j) basis[4 * i + j] = V[i][j];
   // The eigenvector of the largest eigenvalue (the first of equals), chosen without indexing V
   // by a runtime value.
-  double q[4], largest = K[0][0], length = 0;
+  double q[4], largest = A[0][0], length = 0;
   SFVO_UNROLL for (int i = 0; i < 4; ++i) q[i] = V[i][0];
   SFVO_UNROLL for (int j = 1; j < 4; ++j) {
-    if (K[j][j] > largest) {
-      largest = K[j][j];
+    if (A[j][j] > largest) {
+      largest = A[j][j];
       SFVO_UNROLL for (int i = 0; i < 4; ++i) q[i] = V[i][j];
     }
   }
@@ -264,7 +335,7 @@ SFVO_HOST_DEVICE inline void singular_values(const double* H, double* s) {
   double G[3][3], V[3][3];
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) G[i][j] = H[i] * H[j] + H[3 + i] * H[3 + j] + H[6 + i] * H[6 + j];
-  jacobi_eigen<3>(G, V);
+  jacobi_eigen(G, V);
   for (int i = 0; i < 3; ++i) s[i] = square_root(G[i][i] > 0 ? G[i][i] : 0.0);
   SFVO_UNROLL for (int i = 0; i < 3; ++i)
     SFVO_UNROLL for (int j = i + 1; j < 3; ++j)
@@ -337,6 +408,7 @@ SFVO_HOST_DEVICE inline bool solve_translation(const double* forward, const doub
 struct ProblemState {
   double R[9];
   double t[3];
+  double basis[16];  ///< the Wahba eigenvectors of the last iteration (wahba_rotation's warm start)
   double R_start[9];
   double t_start[3];
   bool healthy;
@@ -354,6 +426,7 @@ SFVO_HOST_DEVICE inline void start_problem(const ProblemView<T>& v, int64_t prob
   for (int i = 0; i < 3; ++i) state.t_start[i] = t_finite ? static_cast<double>(v.t_init[3 * problem + i]) : 0.0;
   for (int i = 0; i < 9; ++i) state.R[i] = state.R_start[i];
   for (int i = 0; i < 3; ++i) state.t[i] = state.t_start[i];
+  for (int i = 0; i < 16; ++i) state.basis[i] = i % 5 == 0 ? 1.0 : 0.0;
   state.healthy = true;
   state.failed = false;
 }
@@ -366,7 +439,7 @@ SFVO_HOST_DEVICE inline void finish_iteration(double* H, const double* forward, 
   for (int i = 0; i < 9; ++i) H_finite = H_finite && is_finite(H[i]);
   if (!H_finite)
     for (int i = 0; i < 9; ++i) H[i] = 0;  // flags the rotation as unobservable below
-  wahba_rotation(H, state.R);
+  wahba_rotation(H, state.R, state.basis);
   bool rotation_ok = true;
   if (last) {
     double s[3];
