@@ -3,6 +3,7 @@ sfvo_add_library(sfvo_core
     atomic_file.cpp
     cuda_graph.cpp
     cuda_math.cpp
+    environment.cpp
     error.cpp
     finite_check.cpp
     heap_reuse.cpp

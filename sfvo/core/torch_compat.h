@@ -30,6 +30,7 @@ inline void cuda_synchronize(const torch::Device& device) {
 }  // namespace sfvo::compat
 
 #include <ATen/autocast_mode.h>
+#include <c10/core/impl/LocalDispatchKeySet.h>
 
 namespace sfvo::compat {
 
@@ -68,6 +69,17 @@ class CudaAutocastGuard {
   bool previous_enabled_ = false;
   at::ScalarType previous_dtype_ = at::kHalf;
 };
+
+/// Whether a CUDA op dispatched here runs under autocast: enabled (CudaAutocastGuard) and not
+/// excluded from dispatch (unimatch::FullPrecisionScope).
+inline bool cuda_autocast_active() {
+#if SFVO_TORCH_AT_LEAST(2, 4)
+  const bool enabled = at::autocast::is_autocast_enabled(at::kCUDA);
+#else
+  const bool enabled = at::autocast::is_enabled();
+#endif
+  return enabled && !c10::impl::tls_is_dispatch_key_excluded(c10::DispatchKey::AutocastCUDA);
+}
 
 /// Turns CUDA autocast off for the guard's lifetime (geometry and the solver's SVD stay float32
 /// inside a mixed-precision forward pass); restores the previous state on destruction.

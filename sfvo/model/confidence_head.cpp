@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "sfvo/model/unimatch/attention.h"
+#include "sfvo/model/unimatch/layer_norm.h"
 #include "sfvo/model/unimatch/position.h"
 
 namespace sfvo::model {
@@ -67,14 +68,14 @@ torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& tokens, const tor
   TORCH_CHECK(tokens.dim() == 3, "AttentionLayer: expected tokens [B, L, C], got ", tokens.sizes());
   TORCH_CHECK(cross_ == memory.defined(), "AttentionLayer: ", cross_ ? "expected a memory" : "got an unused memory");
   auto x = tokens;
-  auto normed = norm1->forward(x);
+  auto normed = unimatch::layer_norm(x, norm1);
   x = x + attend(normed, normed, self_attn_q, self_attn_k, self_attn_v, self_attn_out);
   if (cross_) {
     TORCH_CHECK(memory.dim() == 3 && memory.size(0) == x.size(0) && memory.size(2) == x.size(2),
                 "AttentionLayer: expected memory [B, M, C] matching tokens ", x.sizes(), ", got ", memory.sizes());
-    x = x + attend(norm2->forward(x), memory, cross_attn_q, cross_attn_k, cross_attn_v, cross_attn_out);
+    x = x + attend(unimatch::layer_norm(x, norm2), memory, cross_attn_q, cross_attn_k, cross_attn_v, cross_attn_out);
   }
-  return x + ffn->forward(norm3->forward(x));
+  return x + ffn->forward(unimatch::layer_norm(x, norm3));
 }
 
 namespace {

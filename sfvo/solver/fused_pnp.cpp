@@ -1,11 +1,11 @@
 #include "sfvo/solver/fused_pnp.h"
 
 #include <algorithm>
-#include <cstdlib>
 
 #include <ATen/Parallel.h>
 #include <torch/csrc/jit/frontend/tracer.h>
 
+#include "sfvo/core/environment.h"
 #include "sfvo/solver/fused_pnp_core.h"
 
 #ifdef SFVO_WITH_CUDA_KERNELS
@@ -111,10 +111,7 @@ bool fused_solver_has_cuda_kernel() {
 int fused_solver_cuda_blocks(int64_t correspondences) {
 #ifdef SFVO_WITH_CUDA_KERNELS
   // A fixed count lets a benchmark compare the layouts in one run.
-  static const int requested = [] {
-    const char* value = std::getenv("SFVO_FUSED_PNP_BLOCKS");
-    return value == nullptr ? 0 : std::atoi(value);
-  }();
+  static const int requested = environment_positive_int("SFVO_FUSED_PNP_BLOCKS", 0);
   return requested > 0 ? std::min(requested, 32) : fused::blocks_per_problem(correspondences);
 #else
   (void)correspondences;

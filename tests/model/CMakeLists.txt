@@ -2,6 +2,7 @@ set(_model_tests
   test_unimatch_attention.cpp
   test_unimatch_cuda.cpp
   test_unimatch_instance_norm.cpp
+  test_unimatch_layer_norm.cpp
   test_unimatch_parity.cpp
   test_unimatch_sizes.cpp
   test_sfvo_network.cpp

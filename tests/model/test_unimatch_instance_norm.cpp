@@ -17,9 +17,6 @@ torch::Tensor reference(const torch::Tensor& x, bool relu) {
   return relu ? y.relu() : y;
 }
 
-double max_error(const torch::Tensor& a, const torch::Tensor& b) {
-  return (a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max().item<double>();
-}
 
 }  // namespace
 
@@ -35,10 +32,10 @@ TEST_CASE("instance norm leaves every plane with zero mean and unit variance, th
   CHECK(mean.abs().max().item<double>() < 1e-5);
   // Biased variance plus eps 1e-5 in the denominator: var(y) = var / (var + 1e-5).
   const auto expected = x.var({2, 3}, false) / (x.var({2, 3}, false) + 1e-5);
-  CHECK(max_error(variance, expected) < 1e-5);
+  CHECK(sfvo::test::max_abs_diff(variance, expected) < 1e-5);
   const auto rectified = instance_norm(x, /*relu=*/true);
   CHECK(rectified.min().item<double>() == 0.0);
-  CHECK(max_error(rectified, y.clamp_min(0)) == 0.0);
+  CHECK(sfvo::test::max_abs_diff(rectified, y.clamp_min(0)) == 0.0);
 }
 
 TEST_CASE("instance norm on CUDA: the fused kernel matches LibTorch's in float32, float16 and bfloat16",
@@ -63,7 +60,7 @@ TEST_CASE("instance norm on CUDA: the fused kernel matches LibTorch's in float32
         // Outputs are within +-4 or so: float32 agrees to rounding of the statistics; 16 bits to
         // one rounding of the result (fp16 spacing 2^-8 at 4, bf16 2^-5).
         const double bound = dtype == torch::kFloat32 ? 2e-5 : (dtype == torch::kFloat16 ? 4e-3 : 3.2e-2);
-        CHECK(max_error(y, expected) < bound);
+        CHECK(sfvo::test::max_abs_diff(y, expected) < bound);
         CHECK(std::isfinite(y.to(torch::kFloat32).sum().item<double>()));
       }
     }
@@ -86,5 +83,5 @@ TEST_CASE("instance norm on CUDA keeps LibTorch's path where gradients or anothe
   const torch::NoGradGuard no_grad;
   const auto channels_last = torch::randn({2, 8, 6, 10}).cuda().contiguous(torch::MemoryFormat::ChannelsLast);
   CHECK_FALSE(sfvo::unimatch::instance_norm_uses_cuda_kernel(channels_last));
-  CHECK(max_error(instance_norm(channels_last, true), reference(channels_last, true)) < 1e-5);
+  CHECK(sfvo::test::max_abs_diff(instance_norm(channels_last, true), reference(channels_last, true)) < 1e-5);
 }

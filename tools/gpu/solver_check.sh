@@ -55,11 +55,12 @@ if [ "${SFVO_GPU_LEAN:-}" = 4 ] || [ "${SFVO_GPU_LEAN:-}" = 5 ]; then
 fi
 if [ "${SFVO_GPU_LEAN:-}" = 6 ]; then
   e2e=(./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16,fp16 --warmup 3 --iters 10 --cuda-graph --no-export)
-  # SFVO_PLAIN_INSTANCE_NORM=1: LibTorch's instance norm; SFVO_FUSED_PNP_BLOCKS=1: one block per
-  # problem; --recompute-flow-features: frame t's flow CNN features computed again.
+  # SFVO_PLAIN_INSTANCE_NORM=1 / SFVO_PLAIN_LAYER_NORM=1: LibTorch's norms; SFVO_FUSED_PNP_BLOCKS=1:
+  # one block per problem; --recompute-flow-features: frame t's flow CNN features computed again.
   stage bench_e2e 70 "${e2e[@]}"
-  stage bench_e2e_recompute 70 "${e2e[@]}" --recompute-flow-features
-  stage bench_e2e_plain 70 env SFVO_PLAIN_INSTANCE_NORM=1 SFVO_FUSED_PNP_BLOCKS=1 "${e2e[@]}" --recompute-flow-features
+  stage bench_e2e_plain_layer_norm 70 env SFVO_PLAIN_LAYER_NORM=1 "${e2e[@]}"
+  stage bench_e2e_plain 70 env SFVO_PLAIN_INSTANCE_NORM=1 SFVO_PLAIN_LAYER_NORM=1 SFVO_FUSED_PNP_BLOCKS=1 "${e2e[@]}" \
+    --recompute-flow-features
   stage bench_pnp 40 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 10
   stage bench_pnp_one_block 40 env SFVO_FUSED_PNP_BLOCKS=1 ./build-gpu/tools/bench/sfvo_bench pnp --repeats 10
   stage test_cuda 150 bash -c 'for t in core solver model; do ./build-gpu/tests/$t/test_$t "[cuda]" 2>&1 | tail -40; done'

@@ -5,6 +5,7 @@ sfvo_add_library(sfvo_unimatch
     backbone.cpp
     input_padder.cpp
     instance_norm.cpp
+    layer_norm.cpp
     matching.cpp
     options.cpp
     position.cpp
@@ -15,10 +16,10 @@ sfvo_add_library(sfvo_unimatch
   DEPS sfvo::checkpoint sfvo::core)
 add_library(sfvo::unimatch ALIAS sfvo_unimatch)
 
-# The fused instance-norm kernel: its own target, compiled by nvcc without LibTorch's headers
-# (instance_norm_cuda.h keeps LibTorch out of it), as the solver's kernel is.
+# The fused instance-norm and layer-norm kernels: their own target, compiled by nvcc without LibTorch's headers
+# (their *_cuda.h headers keep LibTorch out of it), as the solver's kernel is.
 if(SFVO_CUDA_KERNELS)
-  add_library(sfvo_unimatch_cuda STATIC instance_norm_cuda.cu)
+  add_library(sfvo_unimatch_cuda STATIC instance_norm_cuda.cu layer_norm_cuda.cu)
   target_include_directories(sfvo_unimatch_cuda PUBLIC ${PROJECT_SOURCE_DIR})
   target_compile_features(sfvo_unimatch_cuda PUBLIC cuda_std_17)
   set_target_properties(sfvo_unimatch_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON)

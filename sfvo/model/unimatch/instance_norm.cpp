@@ -1,8 +1,8 @@
 #include "sfvo/model/unimatch/instance_norm.h"
 
-#include <cstdlib>
-
 #include <torch/csrc/jit/frontend/tracer.h>
+
+#include "sfvo/core/environment.h"
 
 #ifdef SFVO_WITH_CUDA_KERNELS
 #include <c10/cuda/CUDAGuard.h>
@@ -14,14 +14,11 @@
 namespace sfvo::unimatch {
 namespace {
 
-constexpr double kEps = 1e-5;
+constexpr double kInstanceNormEps = 1e-5;
 
 // SFVO_PLAIN_INSTANCE_NORM=1 keeps LibTorch's kernels, so that a benchmark can time both in one run.
-bool plain_requested() {
-  static const bool plain = [] {
-    const char* value = std::getenv("SFVO_PLAIN_INSTANCE_NORM");
-    return value != nullptr && value[0] != '\0' && value[0] != '0';
-  }();
+bool plain_instance_norm_requested() {
+  static const bool plain = environment_flag("SFVO_PLAIN_INSTANCE_NORM");
   return plain;
 }
 
@@ -36,7 +33,7 @@ bool instance_norm_has_cuda_kernel() {
 }
 
 bool instance_norm_uses_cuda_kernel(const torch::Tensor& x) {
-  if (!instance_norm_has_cuda_kernel() || plain_requested()) return false;
+  if (!instance_norm_has_cuda_kernel() || plain_instance_norm_requested()) return false;
   if (!x.defined() || !x.is_cuda() || x.dim() != 4 || !x.is_contiguous()) return false;
   const auto dtype = x.scalar_type();
   if (dtype != torch::kFloat32 && dtype != torch::kFloat16 && dtype != torch::kBFloat16) return false;
@@ -56,13 +53,13 @@ torch::Tensor instance_norm(const torch::Tensor& x, bool relu) {
                                                            : cuda::ElementType::kBFloat16;
     const c10::cuda::CUDAGuard guard(x.device());
     const char* error = cuda::launch_instance_norm(x.data_ptr(), y.data_ptr(), type, x.size(0) * x.size(1),
-                                                   x.size(2) * x.size(3), static_cast<float>(kEps), relu,
+                                                   x.size(2) * x.size(3), static_cast<float>(kInstanceNormEps), relu,
                                                    c10::cuda::getCurrentCUDAStream().stream());
     TORCH_CHECK(error == nullptr, "instance_norm: the fused CUDA kernel did not launch: ", error);
     return y;
   }
 #endif
-  auto y = torch::nn::functional::instance_norm(x, torch::nn::functional::InstanceNormFuncOptions().eps(kEps));
+  auto y = torch::nn::functional::instance_norm(x, torch::nn::functional::InstanceNormFuncOptions().eps(kInstanceNormEps));
   return relu ? y.relu_() : y;
 }
 

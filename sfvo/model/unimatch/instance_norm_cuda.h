@@ -7,9 +7,9 @@
 
 #include <cuda_runtime_api.h>
 
-namespace sfvo::unimatch::cuda {
+#include "sfvo/model/unimatch/cuda_elements.h"
 
-enum class ElementType { kFloat32, kFloat16, kBFloat16 };
+namespace sfvo::unimatch::cuda {
 
 /// Queues y = (x - mean) / sqrt(var + eps) per plane, then max(y, 0) where `relu`, on `stream`:
 /// `planes` contiguous planes of `plane_size` elements each (NCHW: planes = N C, plane_size = H W).

@@ -1,5 +1,7 @@
 #include "sfvo/model/unimatch/transformer.h"
 
+#include "sfvo/model/unimatch/layer_norm.h"
+
 namespace sfvo::unimatch {
 
 TransformerLayerImpl::TransformerLayerImpl(int64_t d_model, bool no_ffn, int64_t ffn_dim_expansion) {
@@ -55,8 +57,8 @@ torch::Tensor TransformerLayerImpl::forward(const torch::Tensor& source, const t
               source.sizes());
   TORCH_CHECK(!target.defined() || target.sizes() == source.sizes(), "TransformerLayer: expected target ",
               source.sizes(), ", got ", target.sizes());
-  auto message = norm1->forward(merge->forward(attend(source, target, spec)));  // [B, L, C]
-  if (mlp) message = norm2->forward(mlp->forward(torch::cat({source, message}, -1)));
+  auto message = layer_norm(merge->forward(attend(source, target, spec)), norm1);  // [B, L, C]
+  if (mlp) message = layer_norm(mlp->forward(torch::cat({source, message}, -1)), norm2);
   return source + message;
 }
 
