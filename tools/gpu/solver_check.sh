@@ -21,8 +21,8 @@ targets=()
 [ "${SFVO_GPU_LEAN:-}" = 2 ] && targets=(--target sfvo_bench test_solver test_model test_core)
 # SFVO_GPU_LEAN=3 (a lease of about 5 minutes): the benchmark alone; attention and the e2e profile.
 [ "${SFVO_GPU_LEAN:-}" = 3 ] && targets=(--target sfvo_bench)
-# SFVO_GPU_LEAN=4 (a lease of about 4 minutes): e2e with CUDA graphs first, attention, then the
-# core and model [cuda] cases; no profile.
+# SFVO_GPU_LEAN=4 (a lease of about 4 minutes): e2e with CUDA graphs first (fp32, bf16 and fp16,
+# no export), attention, then the core and model [cuda] cases; no profile.
 [ "${SFVO_GPU_LEAN:-}" = 4 ] && targets=(--target sfvo_bench test_core test_model)
 # SFVO_GPU_LEAN=5 (the shortest, for a lease nearly spent): the benchmark alone; e2e with CUDA
 # graphs, then attention. No tests, no profile.
@@ -44,7 +44,8 @@ echo "build ok"
 # Each stage bounded, so one slow stage cannot cost the others' results.
 stage() { local name=$1 limit=$2; shift 2; echo "== $name"; timeout "$limit" "$@" 2>&1 | tee "$out/$name.txt" || echo "$name: exit $?"; }
 if [ "${SFVO_GPU_LEAN:-}" = 4 ] || [ "${SFVO_GPU_LEAN:-}" = 5 ]; then
-  stage bench_e2e 70 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16 --warmup 3 --iters 10 --cuda-graph
+  stage bench_e2e 70 ./build-gpu/tools/bench/sfvo_bench e2e --tf32 --precisions fp32,bf16,fp16 --warmup 3 --iters 10 \
+    --cuda-graph --no-export
   stage bench_attention 20 ./build-gpu/tools/bench/sfvo_bench attention --tf32 --iters 10
   if [ "${SFVO_GPU_LEAN}" = 4 ]; then
     stage test_core 30 ./build-gpu/tests/core/test_core "[cuda]"
