@@ -29,6 +29,36 @@ __device__ void block_sum(const double (&values)[count], double* scratch /* [kWa
   __syncthreads();
 }
 
+// This block's part of one direction's translation constants: correspondences first, first +
+// stride, ... of `problem`, summed into out[kConstants] (shared memory).
+template <typename T>
+__device__ void sum_constants(const DirectionView<T>& d, bool forward, int64_t problem, int64_t first, int64_t stride,
+                              double* scratch, double* out) {
+  double acc[kConstants];
+#pragma unroll
+  for (int j = 0; j < kConstants; ++j) acc[j] = 0;
+  Sample s;
+  for (int64_t i = first; i < d.n; i += stride)
+    if (load_sample(d, problem, i, s)) add_constants(s, forward, acc);
+  block_sum(acc, scratch, out);
+}
+
+// This block's part of the Wahba matrix H for the iterate R, t, over both directions, into out[9].
+template <typename T>
+__device__ void sum_rotation_terms(const ProblemView<T>& v, int64_t problem, int64_t first, int64_t stride,
+                                   const double (&R)[9], const double (&t)[3], double* scratch, double* out) {
+  double H[9];
+#pragma unroll
+  for (int i = 0; i < 9; ++i) H[i] = 0;
+  const DirectionView<T>* directions[2] = {&v.forward, &v.backward};
+  for (int d = 0; d < 2; ++d) {
+    Sample s;
+    for (int64_t i = first; i < directions[d]->n; i += stride)
+      if (load_sample(*directions[d], problem, i, s)) add_rotation_term(s, d == 0, R, t, H);
+  }
+  block_sum(H, scratch, out);
+}
+
 // One block per problem, the whole solve in one launch (small problems, where K launches would
 // cost more than the sums).
 template <typename T>
@@ -39,17 +69,8 @@ __global__ void __launch_bounds__(kThreads) solve_kernel(ProblemView<T> v) {
   __shared__ double H_sum[9];
   __shared__ double R_shared[9], t_shared[3];
   __shared__ ProblemState state;
-  const DirectionView<T>* directions[2] = {&v.forward, &v.backward};
-
-  for (int d = 0; d < 2; ++d) {
-    double acc[kConstants];
-#pragma unroll
-    for (int j = 0; j < kConstants; ++j) acc[j] = 0;
-    Sample s;
-    for (int64_t i = threadIdx.x; i < directions[d]->n; i += kThreads)
-      if (load_sample(*directions[d], problem, i, s)) add_constants(s, d == 0, acc);
-    block_sum(acc, scratch, constants[d]);
-  }
+  sum_constants(v.forward, true, problem, threadIdx.x, kThreads, scratch, constants[0]);
+  sum_constants(v.backward, false, problem, threadIdx.x, kThreads, scratch, constants[1]);
   if (threadIdx.x == 0) {
     start_problem(v, problem, state);
     for (int i = 0; i < 9; ++i) R_shared[i] = state.R[i];
@@ -58,20 +79,12 @@ __global__ void __launch_bounds__(kThreads) solve_kernel(ProblemView<T> v) {
   __syncthreads();
 
   for (int k = 0; k < v.settings.iterations; ++k) {
-    double R[9], t[3], H[9];
+    double R[9], t[3];
 #pragma unroll
-    for (int i = 0; i < 9; ++i) {
-      R[i] = R_shared[i];
-      H[i] = 0;
-    }
+    for (int i = 0; i < 9; ++i) R[i] = R_shared[i];
 #pragma unroll
     for (int i = 0; i < 3; ++i) t[i] = t_shared[i];
-    for (int d = 0; d < 2; ++d) {
-      Sample s;
-      for (int64_t i = threadIdx.x; i < directions[d]->n; i += kThreads)
-        if (load_sample(*directions[d], problem, i, s)) add_rotation_term(s, d == 0, R, t, H);
-    }
-    block_sum(H, scratch, H_sum);
+    sum_rotation_terms(v, problem, threadIdx.x, kThreads, R, t, scratch, H_sum);
     if (threadIdx.x == 0) {
       finish_iteration(H_sum, v.forward.n > 0 ? constants[0] : nullptr, v.backward.n > 0 ? constants[1] : nullptr,
                        v.settings, k + 1 == v.settings.iterations, state);
@@ -145,16 +158,9 @@ __global__ void __launch_bounds__(kThreads) constants_kernel(ProblemView<T> v, W
   const int64_t stride = static_cast<int64_t>(blocks) * kThreads;
   __shared__ double scratch[kWarps * kConstants];
   __shared__ double sums[2 * kConstants];
-  const DirectionView<T>* directions[2] = {&v.forward, &v.backward};
-  for (int d = 0; d < 2; ++d) {
-    double acc[kConstants];
-#pragma unroll
-    for (int j = 0; j < kConstants; ++j) acc[j] = 0;
-    Sample s;
-    for (int64_t i = blockIdx.x * kThreads + threadIdx.x; i < directions[d]->n; i += stride)
-      if (load_sample(*directions[d], problem, i, s)) add_constants(s, d == 0, acc);
-    block_sum(acc, scratch, sums + d * kConstants);
-  }
+  const int64_t first = blockIdx.x * kThreads + threadIdx.x;
+  sum_constants(v.forward, true, problem, first, stride, scratch, sums);
+  sum_constants(v.backward, false, problem, first, stride, scratch, sums + kConstants);
   for (int j = threadIdx.x; j < 2 * kConstants; j += kThreads)
     w.partials[(problem * blocks + blockIdx.x) * (2 * kConstants) + j] = sums[j];
   if (!last_to_arrive(w.arrivals + problem, blocks)) return;
@@ -173,22 +179,13 @@ __global__ void __launch_bounds__(kThreads) iteration_kernel(ProblemView<T> v, W
   const int64_t stride = static_cast<int64_t>(blocks) * kThreads;
   __shared__ double scratch[kWarps * 9];
   __shared__ double H_sum[9];
-  const DirectionView<T>* directions[2] = {&v.forward, &v.backward};
-  double R[9], t[3], H[9];
+  double R[9], t[3];
   const ProblemState& current = w.states[problem];  // written by the previous launch
 #pragma unroll
-  for (int i = 0; i < 9; ++i) {
-    R[i] = current.R[i];
-    H[i] = 0;
-  }
+  for (int i = 0; i < 9; ++i) R[i] = current.R[i];
 #pragma unroll
   for (int i = 0; i < 3; ++i) t[i] = current.t[i];
-  for (int d = 0; d < 2; ++d) {
-    Sample s;
-    for (int64_t i = blockIdx.x * kThreads + threadIdx.x; i < directions[d]->n; i += stride)
-      if (load_sample(*directions[d], problem, i, s)) add_rotation_term(s, d == 0, R, t, H);
-  }
-  block_sum(H, scratch, H_sum);
+  sum_rotation_terms(v, problem, blockIdx.x * kThreads + threadIdx.x, stride, R, t, scratch, H_sum);
   if (threadIdx.x < 9) w.partials[(problem * blocks + blockIdx.x) * (2 * kConstants) + threadIdx.x] = H_sum[threadIdx.x];
   if (!last_to_arrive(w.arrivals + problem, blocks)) return;
   sum_partials(w.partials, problem, blocks, 9, H_sum);
