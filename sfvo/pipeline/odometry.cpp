@@ -116,11 +116,16 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
   }
   result.timings.emplace_back("solve", watch.elapsed_s());
 
+  // One copy to the host for the pose and one for the covariance: element by element, each
+  // `item()` would wait for the GPU again.
   Eigen::Isometry3d T_next_cur = Eigen::Isometry3d::Identity();
-  const auto R_acc = R.contiguous();
+  const auto R_host = R.to(torch::kCPU, torch::kFloat64).contiguous();
+  const auto t_host = t.to(torch::kCPU, torch::kFloat64).contiguous();
+  const auto R_acc = R_host.accessor<double, 3>();
+  const auto t_acc = t_host.accessor<double, 2>();
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) T_next_cur.linear()(r, c) = R_acc[0][r][c].item<double>();
-    T_next_cur.translation()(r) = t[0][r].item<double>();
+    for (int c = 0; c < 3; ++c) T_next_cur.linear()(r, c) = R_acc[0][r][c];
+    T_next_cur.translation()(r) = t_acc[0][r];
   }
   const bool finite = T_next_cur.matrix().allFinite();
   result.healthy = result.solver_valid && finite && result.weight_mass >= options_.min_weight_mass;
@@ -130,9 +135,10 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
     if (options_.covariance) {
       const auto cov = pose_covariance(confidence_problem, R, t);
       result.covariance_valid = cov.valid.item<bool>();
-      const auto C = cov.covariance[0].contiguous();
+      const auto C_host = cov.covariance[0].to(torch::kCPU, torch::kFloat64).contiguous();
+      const auto C = C_host.accessor<double, 2>();
       for (int r = 0; r < 6; ++r)
-        for (int c = 0; c < 6; ++c) result.covariance(r, c) = C[r][c].item<double>();
+        for (int c = 0; c < 6; ++c) result.covariance(r, c) = C[r][c];
     }
     result.timings.emplace_back("health", watch.elapsed_s());
     T_next_cur_ = T_next_cur;

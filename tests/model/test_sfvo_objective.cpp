@@ -88,7 +88,10 @@ TEST_CASE("the photometric term with the true motion equals the flow term of the
   out.correspondences = sfvo::dense_correspondences(out.disparity_t, out.disparity_t1, out.flow_forward,
                                                     out.flow_backward, K8, scene.inputs.baseline_m, 0.01);
   const auto ones = torch::full({1, 1, h, w}, 0.5f);
-  out.confidence = {ones, ones, ones, ones};
+  // The four maps; the log maps stay undefined, as for a head that does not return them.
+  out.confidence = {};
+  out.confidence.rotation_forward = out.confidence.translation_forward = ones;
+  out.confidence.rotation_backward = out.confidence.translation_backward = ones;
   out.pose.R_next_cur = torch::eye(3).unsqueeze(0);
   out.pose.t_next_cur = torch::tensor({0.0f, 0.0f, -0.5f}).view({1, 3});
   out.pose.valid = torch::ones({1}, torch::kBool);
