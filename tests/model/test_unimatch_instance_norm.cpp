@@ -3,6 +3,8 @@
 // (the reference computes its statistics in float32 too) and to one rounding in 16 bits.
 #include <catch2/catch.hpp>
 
+#include <limits>
+
 #include "sfvo/model/unimatch/instance_norm.h"
 #include "tests/support.h"
 
@@ -68,6 +70,14 @@ TEST_CASE("instance norm on CUDA: the fused kernel matches LibTorch's in float32
   // A constant plane normalises to zeros (variance 0, eps keeps it finite).
   const auto constant = torch::full({1, 2, 16, 16}, 7.0, torch::TensorOptions().device(torch::kCUDA));
   CHECK(instance_norm(constant, false).abs().max().item<double>() == 0.0);
+  // A NaN poisons its own plane, as in LibTorch's layer and its ReLU, and no other.
+  auto poisoned = torch::randn({1, 3, 16, 16}).cuda();
+  poisoned[0][1][5][7].fill_(std::numeric_limits<float>::quiet_NaN());
+  const auto nan_out = instance_norm(poisoned, /*relu=*/true).cpu();
+  CHECK(torch::isnan(nan_out[0][1]).all().item<bool>());
+  CHECK(torch::isfinite(nan_out[0][0]).all().item<bool>());
+  CHECK(torch::isfinite(nan_out[0][2]).all().item<bool>());
+  CHECK(torch::equal(torch::isnan(nan_out), torch::isnan(reference(poisoned, true).cpu())));
 }
 
 TEST_CASE("instance norm on CUDA keeps LibTorch's path where gradients or another layout need it",

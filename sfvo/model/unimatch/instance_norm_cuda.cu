@@ -69,7 +69,7 @@ __global__ void instance_norm_kernel(const T* x, T* y, int64_t plane_size, float
   const float inverse_std = rsqrtf(variance + eps);
   auto normalise = [&](float v) {
     const float r = (v - mean) * inverse_std;
-    return relu ? fmaxf(r, 0.f) : r;
+    return relu && r < 0.f ? 0.f : r;  // not fmaxf, which would turn a NaN into 0: relu keeps it
   };
   if (vectorized) {
     const auto* in_packs = reinterpret_cast<const Pack<T>*>(in);
