@@ -8,4 +8,5 @@ sfvo_add_test(test_core
     test_zip_checksums.cpp
     test_median.cpp
     test_finite_check.cpp
+    test_environment.cpp
   DEPS sfvo::core)
