@@ -4,7 +4,6 @@
 
 #include "sfvo/core/environment.h"
 #include "sfvo/core/torch_compat.h"
-#include "sfvo/model/unimatch/instance_norm.h"
 
 #ifdef SFVO_WITH_CUDA_KERNELS
 #include <c10/cuda/CUDAGuard.h>
@@ -39,8 +38,10 @@ cuda::ElementType element_type(torch::ScalarType dtype) {
 }  // namespace
 
 bool layer_norm_uses_cuda_kernel(const torch::Tensor& x, torch::nn::LayerNorm& norm) {
-  // The kernel lives in the same CUDA target as the instance norm's.
-  if (!instance_norm_has_cuda_kernel() || plain_layer_norm_requested()) return false;
+#ifndef SFVO_WITH_CUDA_KERNELS
+  return false;
+#endif
+  if (plain_layer_norm_requested()) return false;
   if (!x.defined() || !x.is_cuda() || x.dim() < 1 || !x.is_contiguous() || !is_kernel_dtype(x.scalar_type())) return false;
   const auto& shape = norm->options.normalized_shape();
   const auto& weight = norm->weight;
