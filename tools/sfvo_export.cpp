@@ -24,8 +24,12 @@ int main(int argc, char** argv) {
       ("device", "cpu or cuda: where the traced model's tensors live", cxxopts::value<std::string>()->default_value("cpu"))
       ("no-tf32", "cuda: trace with strict float32 (by default TF32 is allowed there, as sfvo_infer runs, "
                   "and the trace keeps float32 attention in the float16 kernels)")
-      ("weights", "fp32 or fp16: how the weights are stored (fp16 halves the file; the model computes in fp32 either way)",
+      ("weights", "fp32 or fp16: how the weights are stored (fp16 halves the file; the arithmetic is --precision's)",
        cxxopts::value<std::string>()->default_value("fp32"))
+      ("precision", "fp32, or bf16 / fp16 (cuda): mixed precision, CUDA autocast traced into the model",
+       cxxopts::value<std::string>()->default_value("fp32"))
+      ("norm-kernels", "record the norms as sfvo:: operators, so the fused CUDA kernels run in the export; "
+                       "the file then loads only in this project's programs, not in plain LibTorch or Python")
       ("h,help", "this help");
   return sfvo::run_main<cxxopts::exceptions::exception>("sfvo_export", [&]() -> int {
     const auto args = cli.parse(argc, argv);
@@ -49,12 +53,23 @@ int main(int argc, char** argv) {
     const std::string weights = args["weights"].as<std::string>();
     if (weights != "fp32" && weights != "fp16") throw sfvo::InputError("--weights: expected fp32 or fp16, got '" + weights + "'");
     options.half_weights = weights == "fp16";
+    try {
+      options.precision = sfvo::deploy::export_precision_from_string(args["precision"].as<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw sfvo::InputError(std::string("--precision: ") + e.what());
+    }
+    options.norm_kernels = args.count("norm-kernels") > 0;
+    if (options.precision != sfvo::deploy::ExportPrecision::kFloat32 && device != "cuda") {
+      throw sfvo::InputError("--precision " + args["precision"].as<std::string>() +
+                             ": expected --device cuda (mixed precision is CUDA autocast), got --device " + device);
+    }
     if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"));
     network->to(torch::Device(device));
     auto module = sfvo::deploy::export_network(network, options);
     sfvo::deploy::save_module(module, args["out"].as<std::string>());
-    std::printf("sfvo_export: %s -> %s (%ldx%ld, %s, %s weights)\n", checkpoint.c_str(), args["out"].as<std::string>().c_str(),
-                static_cast<long>(options.width), static_cast<long>(options.height), device.c_str(), weights.c_str());
+    std::printf("sfvo_export: %s -> %s (%ldx%ld, %s, %s weights, %s arithmetic)\n", checkpoint.c_str(),
+                args["out"].as<std::string>().c_str(), static_cast<long>(options.width), static_cast<long>(options.height),
+                device.c_str(), weights.c_str(), sfvo::deploy::to_string(options.precision).c_str());
     return 0;
   });
 }

@@ -13,8 +13,10 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/exported_names.h"
+#include "sfvo/core/torch_compat.h"
 #include "sfvo/core/zip_checksums.h"
 #include "sfvo/model/unimatch/attention.h"
+#include "sfvo/model/unimatch/norm_operators.h"
 #include "sfvo/training/checkpoint.h"
 
 namespace sfvo::deploy {
@@ -31,15 +33,42 @@ void ExportOptions::validate(int64_t divisor) const {
   if (!problems.empty()) throw std::invalid_argument("export: " + problems);
 }
 
+ExportPrecision export_precision_from_string(const std::string& text) {
+  if (text == "fp32") return ExportPrecision::kFloat32;
+  if (text == "bf16") return ExportPrecision::kBFloat16;
+  if (text == "fp16") return ExportPrecision::kFloat16;
+  throw std::invalid_argument("export precision: expected fp32, bf16 or fp16, got '" + text + "'");
+}
+
+std::string to_string(ExportPrecision precision) {
+  switch (precision) {
+    case ExportPrecision::kBFloat16:
+      return "bfloat16";
+    case ExportPrecision::kFloat16:
+      return "float16";
+    case ExportPrecision::kFloat32:
+      break;
+  }
+  return "float32";
+}
+
 namespace {
 
 // Traces `fn` on `inputs` with the module as `self` (its attributes become the graph's parameter
 // reads) and adds the graph as method `name`.
+// Under `autocast` (kFloat: none) the trace records autocast's casts; one autocast scope per method,
+// so that no cast cached in one method's trace is read by another's.
 void add_traced_method(torch::jit::Module& module, const std::string& name, torch::jit::Stack inputs,
                        const std::vector<std::string>& argument_names,
-                       const std::function<torch::jit::Stack(torch::jit::Stack)>& fn) {
+                       const std::function<torch::jit::Stack(torch::jit::Stack)>& fn,
+                       at::ScalarType autocast = at::kFloat) {
+  auto traced = [&](torch::jit::Stack s) {
+    std::optional<compat::CudaAutocastGuard> mixed;
+    if (autocast != at::kFloat) mixed.emplace(autocast);
+    return fn(std::move(s));
+  };
   auto state = torch::jit::tracer::trace(
-                   std::move(inputs), fn, [](const torch::autograd::Variable&) { return std::string(); },
+                   std::move(inputs), traced, [](const torch::autograd::Variable&) { return std::string(); },
                    /*strict=*/false, /*force_outplace=*/false, &module, argument_names)
                    .first;
   const auto qualified = c10::QualifiedName(*module.type()->name(), name);
@@ -81,6 +110,8 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   options.validate(network->options().size_divisor());
   network->eval();
   torch::NoGradGuard no_grad;
+  std::optional<unimatch::NormOperatorsInTrace> norm_operators;
+  if (options.norm_kernels) norm_operators.emplace();
 
   torch::jit::Module module("SfvoInference");
   // The module holds the network's own tensors, so the tracer finds each parameter as an attribute
@@ -124,34 +155,66 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   const auto baseline = torch::full({1}, 0.5, image_options);
   const auto R_init = torch::eye(3, image_options).unsqueeze(0), t_init = torch::zeros({1, 3}, image_options);
   const bool decoupled = solver.mode == PnpMode::kDecoupled;
-  auto pose_tuple = [decoupled](const model::SfvoOutput& out) -> torch::jit::Stack {
+  const bool mixed = options.precision != ExportPrecision::kFloat32;
+  if (mixed && !device.is_cuda()) {
+    throw std::invalid_argument("export: precision " + to_string(options.precision) +
+                                " is CUDA autocast traced in: expected the network on CUDA, got it on " + device.str());
+  }
+  const at::ScalarType autocast = options.precision == ExportPrecision::kBFloat16 ? at::kBFloat16
+                                  : options.precision == ExportPrecision::kFloat16 ? at::kHalf
+                                                                                   : at::kFloat;
+  auto trace = [&](const std::string& name, torch::jit::Stack inputs, const std::vector<std::string>& argument_names,
+                   const std::function<torch::jit::Stack(torch::jit::Stack)>& fn) {
+    add_traced_method(module, name, std::move(inputs), argument_names, fn, autocast);
+  };
+  // The example inputs of the methods that take another method's outputs, in the dtypes that
+  // method returns.
+  auto as_traced = [&](const auto& compute) {
+    std::optional<compat::CudaAutocastGuard> under;
+    if (mixed) under.emplace(autocast);
+    return compute();
+  };
+  // The methods' results that the runtime reads stay float32 whatever the precision (they are
+  // already: the network casts its fields back; this makes it part of the format).
+  auto tuple = [mixed](std::vector<c10::IValue> fields) {
+    if (mixed) {
+      for (auto& field : fields) {
+        if (field.isTensor() && field.toTensor().is_floating_point()) field = field.toTensor().to(torch::kFloat);
+      }
+    }
+    return torch::jit::Stack{c10::ivalue::Tuple::create(std::move(fields))};
+  };
+  auto pose_tuple = [decoupled, &tuple](const model::SfvoOutput& out) -> torch::jit::Stack {
     const auto& c = out.confidence;
-    std::vector<c10::IValue> fields = {out.pose.R_next_cur, out.pose.t_next_cur, out.pose.valid, out.disparity_t,
-                                       out.disparity_t1, out.flow_forward, out.flow_backward, out.intrinsics,
-                                       c.rotation_forward, decoupled ? c.translation_forward : c.rotation_forward,
+    std::vector<c10::IValue> fields = {out.pose.R_next_cur, out.pose.t_next_cur,
+                                       out.pose.valid,      out.disparity_t,
+                                       out.disparity_t1,    out.flow_forward,
+                                       out.flow_backward,   out.intrinsics,
+                                       c.rotation_forward,  decoupled ? c.translation_forward : c.rotation_forward,
                                        c.rotation_backward, decoupled ? c.translation_backward : c.rotation_backward};
-    return {c10::ivalue::Tuple::create(std::move(fields))};
+    return tuple(std::move(fields));
   };
 
-  add_traced_method(module, "forward", {left_t, right_t, left_t1, right_t1, intrinsics, baseline, R_init, t_init},
-                    {"left_t", "right_t", "left_t1", "right_t1", "intrinsics", "baseline_m", "R_init", "t_init"},
-                    [&](torch::jit::Stack s) {
-                      model::SfvoInputs in;
-                      in.left_t = s[0].toTensor();
-                      in.right_t = s[1].toTensor();
-                      in.left_t1 = s[2].toTensor();
-                      in.right_t1 = s[3].toTensor();
-                      in.intrinsics = s[4].toTensor();
-                      in.baseline_m = s[5].toTensor();
-                      in.R_init = s[6].toTensor();
-                      in.t_init = s[7].toTensor();
-                      return pose_tuple(network->forward(in));
-                    });
-  add_traced_method(module, "stereo", {left_t, right_t}, {"left", "right"}, [&](torch::jit::Stack s) {
+  trace("forward", {left_t, right_t, left_t1, right_t1, intrinsics, baseline, R_init, t_init},
+        {"left_t", "right_t", "left_t1", "right_t1", "intrinsics", "baseline_m", "R_init", "t_init"},
+        [&](torch::jit::Stack s) {
+          model::SfvoInputs in;
+          in.left_t = s[0].toTensor();
+          in.right_t = s[1].toTensor();
+          in.left_t1 = s[2].toTensor();
+          in.right_t1 = s[3].toTensor();
+          in.intrinsics = s[4].toTensor();
+          in.baseline_m = s[5].toTensor();
+          in.R_init = s[6].toTensor();
+          in.t_init = s[7].toTensor();
+          return pose_tuple(network->forward(in));
+        });
+  trace("stereo", {left_t, right_t}, {"left", "right"}, [&](torch::jit::Stack s) {
     const auto match = network->match_stereo(s[0].toTensor(), s[1].toTensor());
     return torch::jit::Stack{c10::ivalue::Tuple::create({match.disparity, match.features})};
   });
-  const auto stereo_t = network->match_stereo(left_t, right_t), stereo_t1 = network->match_stereo(left_t1, right_t1);
+  const auto stereo_t = as_traced([&] { return network->match_stereo(left_t, right_t); });
+  const auto stereo_t1 = as_traced([&] { return network->match_stereo(left_t1, right_t1); });
   // pair and pair_problem take (left_t, left_t1, disparity_t, features_t, disparity_t1, features_t1,
   // intrinsics, baseline_m, ...).
   auto pair_inputs = [](const torch::jit::Stack& s) {
@@ -165,39 +228,78 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   auto stereo_at = [](const torch::jit::Stack& s, size_t i) -> model::StereoMatch {
     return {s[i].toTensor(), s[i + 1].toTensor()};
   };
-  add_traced_method(
-      module, "pair",
-      {left_t, left_t1, stereo_t.disparity, stereo_t.features, stereo_t1.disparity, stereo_t1.features, intrinsics,
-       baseline, R_init, t_init},
-      {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m",
-       "R_init", "t_init"},
-      [&](torch::jit::Stack s) {
-        auto in = pair_inputs(s);
-        in.R_init = s[8].toTensor();
-        in.t_init = s[9].toTensor();
-        return pose_tuple(network->forward_with_stereo(in, stereo_at(s, 2), stereo_at(s, 4)));
-      });
+  trace("pair",
+        {left_t, left_t1, stereo_t.disparity, stereo_t.features, stereo_t1.disparity, stereo_t1.features, intrinsics,
+         baseline, R_init, t_init},
+        {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m",
+         "R_init", "t_init"},
+        [&](torch::jit::Stack s) {
+          auto in = pair_inputs(s);
+          in.R_init = s[8].toTensor();
+          in.t_init = s[9].toTensor();
+          return pose_tuple(network->forward_with_stereo(in, stereo_at(s, 2), stereo_at(s, 4)));
+        });
   // `pair` without its solve: the same fields and the bidirectional problem the solver would take
   // (points, bearings, masks; the weights are the confidence maps flattened).
-  add_traced_method(
-      module, "pair_problem",
-      {left_t, left_t1, stereo_t.disparity, stereo_t.features, stereo_t1.disparity, stereo_t1.features, intrinsics,
-       baseline},
-      {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m"},
-      [&](torch::jit::Stack s) {
-        auto in = pair_inputs(s);
-        in.solve = false;
-        const auto out = network->forward_with_stereo(in, stereo_at(s, 2), stereo_at(s, 4));
-        const auto& c = out.confidence;
-        const auto& f = out.correspondences.forward;
-        const auto& b = out.correspondences.backward;
-        std::vector<c10::IValue> fields = {
-            out.disparity_t, out.disparity_t1, out.flow_forward, out.flow_backward, out.intrinsics,
-            c.rotation_forward, decoupled ? c.translation_forward : c.rotation_forward, c.rotation_backward,
-            decoupled ? c.translation_backward : c.rotation_backward, f.points, f.bearings, f.valid, b.points,
-            b.bearings, b.valid};
-        return torch::jit::Stack{c10::ivalue::Tuple::create(std::move(fields))};
-      });
+  auto problem_tuple = [decoupled, &tuple](const model::SfvoOutput& out) {
+    const auto& c = out.confidence;
+    const auto& f = out.correspondences.forward;
+    const auto& b = out.correspondences.backward;
+    std::vector<c10::IValue> fields = {out.disparity_t,
+                                       out.disparity_t1,
+                                       out.flow_forward,
+                                       out.flow_backward,
+                                       out.intrinsics,
+                                       c.rotation_forward,
+                                       decoupled ? c.translation_forward : c.rotation_forward,
+                                       c.rotation_backward,
+                                       decoupled ? c.translation_backward : c.rotation_backward,
+                                       f.points,
+                                       f.bearings,
+                                       f.valid,
+                                       b.points,
+                                       b.bearings,
+                                       b.valid};
+    return tuple(std::move(fields));
+  };
+  trace("pair_problem",
+        {left_t, left_t1, stereo_t.disparity, stereo_t.features, stereo_t1.disparity, stereo_t1.features, intrinsics,
+         baseline},
+        {"left_t", "left_t1", "disparity_t", "features_t", "disparity_t1", "features_t1", "intrinsics", "baseline_m"},
+        [&](torch::jit::Stack s) {
+          auto in = pair_inputs(s);
+          in.solve = false;
+          return problem_tuple(network->forward_with_stereo(in, stereo_at(s, 2), stereo_at(s, 4)));
+        });
+  // Each frame's work once: its stereo and its flow CNN features (`frame`), which
+  // frame_pair_problem then takes for both frames instead of running the flow backbone on two
+  // images per pair.
+  trace("frame", {left_t, right_t}, {"left", "right"}, [&](torch::jit::Stack s) {
+    const auto match = network->match_stereo(s[0].toTensor(), s[1].toTensor());
+    const auto flow_features = network->flow_features(s[0].toTensor());
+    return torch::jit::Stack{c10::ivalue::Tuple::create({match.disparity, match.features, flow_features})};
+  });
+  const auto flow_features_t = as_traced([&] { return network->flow_features(left_t); });
+  const auto flow_features_t1 = as_traced([&] { return network->flow_features(left_t1); });
+  trace("frame_pair_problem",
+        {left_t, left_t1, stereo_t.disparity, stereo_t.features, flow_features_t, stereo_t1.disparity,
+         stereo_t1.features, flow_features_t1, intrinsics, baseline},
+        {"left_t", "left_t1", "disparity_t", "features_t", "flow_features_t", "disparity_t1", "features_t1",
+         "flow_features_t1", "intrinsics", "baseline_m"},
+        [&](torch::jit::Stack s) {
+          model::SfvoInputs in;
+          in.left_t = s[0].toTensor();
+          in.left_t1 = s[1].toTensor();
+          in.flow_features_t = s[4].toTensor();
+          in.flow_features_t1 = s[7].toTensor();
+          in.intrinsics = s[8].toTensor();
+          in.baseline_m = s[9].toTensor();
+          in.solve = false;
+          return problem_tuple(
+              network->forward_with_stereo(in, {s[2].toTensor(), s[3].toTensor()}, {s[5].toTensor(), s[6].toTensor()}));
+        });
+  module.register_attribute("precision", c10::StringType::get(), to_string(options.precision));
+  module.register_attribute("norm_kernels", c10::StringType::get(), std::string(options.norm_kernels ? "sfvo" : "libtorch"));
   module.register_attribute("weights_dtype", c10::StringType::get(),
                             std::string(options.half_weights ? "float16" : "float32"));
   if (options.half_weights) store_weights_as_half(module);
@@ -210,6 +312,7 @@ namespace {
 // file: an export can be exported again, with what a newer build traces.
 std::optional<std::pair<std::string, int>> exported_config(const std::string& path) {
   verify_zip_file_checksums(path);
+  unimatch::register_norm_operators();  // an export that holds the fused norms calls them
   torch::jit::Module exported;
   try {
     exported = torch::jit::load(path, torch::kCPU);

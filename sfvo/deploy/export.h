@@ -13,6 +13,16 @@ namespace sfvo::deploy {
 /// The format of exported models: attribute `sfvo_format_version` (pipeline::kSfvoFormatVersion).
 constexpr int64_t kExportFormatVersion = 1;
 
+/// The arithmetic an export records. Mixed precision is CUDA autocast traced in: the graph holds
+/// autocast's casts, so the model computes in 16 bits wherever autocast would (and the geometry,
+/// the confidence head's sigmoid and the solver in float32) without autocast at run time.
+enum class ExportPrecision { kFloat32, kBFloat16, kFloat16 };
+
+/// "fp32", "bf16" or "fp16". Throws std::invalid_argument naming the text.
+ExportPrecision export_precision_from_string(const std::string& text);
+/// "float32", "bfloat16" or "float16": the exported attribute `precision`.
+std::string to_string(ExportPrecision precision);
+
 /// What an export fixes besides the weights.
 struct ExportOptions {
   /// The input size (multiples of the network's size divisor): the trace fixes every shape.
@@ -22,6 +32,13 @@ struct ExportOptions {
   std::string config_json;
   /// Store the float weights as fp16 (half the file); the model still computes in fp32.
   bool half_weights = false;
+  /// kBFloat16 and kFloat16 need the network on CUDA (export_network throws otherwise).
+  ExportPrecision precision = ExportPrecision::kFloat32;
+  /// Record the backbone's instance norms and the transformers' layer norms as the sfvo::
+  /// operators of unimatch/norm_operators.h, so that the fused CUDA kernels run in the export.
+  /// Such a model loads only where this library is linked (sfvo_infer, not plain LibTorch or
+  /// Python); without it the export holds LibTorch's layers and runs anywhere.
+  bool norm_kernels = false;
   /// Throws std::invalid_argument naming the field.
   void validate(int64_t size_divisor) const;
 };
@@ -46,12 +63,18 @@ struct ExportOptions {
 /// bearings [1, h*w, 3], valid [1, h*w] bool, then the same backward; the weights are the
 /// confidence maps flattened. A runtime solves it itself (load_sfvo_model's solver options), as
 /// `pair` does, but with the fused CUDA kernel, which a trace cannot record.
+/// frame(left, right) -> (disparity, features, flow_features [1, C, h, w]): stereo's outputs and
+/// the flow model's CNN features of the left image, and frame_pair_problem(left_t, left_t1,
+/// disparity_t, features_t, flow_features_t, disparity_t1, features_t1, flow_features_t1,
+/// intrinsics, baseline_m) -> pair_problem's tuple: a runner that calls `frame` once per frame
+/// runs the flow backbone on one image per pair instead of two (the same result).
 /// Attributes: sfvo_format_version, input_height, input_width, size_divisor, solver_mode
 /// ("decoupled" | "coupled"), solver_iterations, solver_min_correspondences,
 /// solver_relative_damping, solver_rank_tolerance, solver_condition_tolerance, solver_wahba,
 /// min_disparity, sfvo_config, device ("cpu" |
 /// "cuda": the trace fixes the device of the tensors it creates, so export where it will run),
-/// weights_dtype ("float32" | "float16"). With half_weights every method reads each weight through
+/// weights_dtype ("float32" | "float16"), precision (to_string(ExportPrecision)), norm_kernels
+/// ("libtorch" | "sfvo": ExportOptions::norm_kernels). With half_weights every method reads each weight through
 /// a cast to fp32, so any TorchScript loader runs the file as it is; load_sfvo_model casts the
 /// weights back once, which makes those casts free.
 /// The network is put in eval() mode and is left in it.

@@ -17,7 +17,7 @@ class InProcessNetwork final : public pipeline::CorrespondenceNetwork {
 
   pipeline::StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) override {
     const auto match = network_->match_stereo(left, right);
-    return {match.disparity, match.features};
+    return {match.disparity, match.features, network_->flow_features(left)};
   }
 
   pipeline::NetworkFields pair(const pipeline::NetworkInputs& in, const pipeline::StereoState& t,
@@ -27,6 +27,8 @@ class InProcessNetwork final : public pipeline::CorrespondenceNetwork {
     inputs.left_t1 = in.left_t1;
     inputs.intrinsics = in.intrinsics;
     inputs.baseline_m = in.baseline_m;
+    inputs.flow_features_t = t.flow_features;
+    inputs.flow_features_t1 = t1.flow_features;
     inputs.solve = false;
     const auto out = network_->forward_with_stereo(inputs, {t.disparity, t.features}, {t1.disparity, t1.features});
     pipeline::NetworkFields f;

@@ -163,6 +163,7 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
   flow_request.bidirectional = true;
   flow_request.task = unimatch::Task::kFlow;
   flow_request.image0_features = in.flow_features_t;
+  flow_request.image1_features = in.flow_features_t1;
   const auto flow_out = flow->forward(in.left_t, in.left_t1, flow_request);
   stage_done("flow");
 

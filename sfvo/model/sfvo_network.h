@@ -52,6 +52,9 @@ struct SfvoInputs {
   /// SfvoOutput::flow_features_t1 returned them; the flow pass then runs its backbone on left_t1
   /// alone. [B, C, h, w].
   torch::Tensor flow_features_t;
+  /// Optional: left_t1's, from flow_features(left_t1) (a runner that computes them with each
+  /// frame's stereo); with both given the flow pass runs no backbone. [B, C, h, w].
+  torch::Tensor flow_features_t1;
   /// Run the solver (training); false leaves SfvoOutput::pose empty for callers that solve
   /// themselves (the odometry, warm-started frame to frame).
   bool solve = true;

@@ -10,5 +10,5 @@ sfvo_add_library(sfvo_pipeline
     model_file.cpp
     network_correspondences.cpp
     run_sequence.cpp
-  DEPS sfvo::dataset sfvo::eval sfvo::solver sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen)
+  DEPS sfvo::dataset sfvo::eval sfvo::solver sfvo::norm_operators sfvo::geometry sfvo::core ${OpenCV_LIBS} Eigen3::Eigen)
 add_library(sfvo::pipeline ALIAS sfvo_pipeline)

@@ -43,12 +43,12 @@ class CudaGraphNetwork final : public CorrespondenceNetwork {
       stereo_.emplace(
           [this](const std::vector<torch::Tensor>& in) {
             const auto s = network_->stereo(in[0], in[1]);
-            return std::vector<torch::Tensor>{s.disparity, s.features};
+            return std::vector<torch::Tensor>{s.disparity, s.features, s.flow_features};
           },
           left.device());
     }
     const auto out = (*stereo_)({left, right});
-    return {out.at(0), out.at(1)};
+    return {out.at(0), out.at(1), out.at(2)};
   }
 
   NetworkFields pair(const NetworkInputs& in, const StereoState& t, const StereoState& t1) override {
@@ -63,7 +63,7 @@ class CudaGraphNetwork final : public CorrespondenceNetwork {
             inputs.baseline_m = v[3];
             inputs.R_init = v[4];
             inputs.t_init = v[5];
-            return flatten(network_->pair(inputs, {v[6], v[7]}, {v[8], v[9]}));
+            return flatten(network_->pair(inputs, {v[6], v[7], v[8]}, {v[9], v[10], v[11]}));
           },
           in.left_t.device());
     }
@@ -72,7 +72,8 @@ class CudaGraphNetwork final : public CorrespondenceNetwork {
     const auto R_init = in.R_init.defined() ? in.R_init.to(options) : torch::eye(3, options).unsqueeze(0);
     const auto t_init = in.t_init.defined() ? in.t_init.to(options) : torch::zeros({1, 3}, options);
     return unflatten((*pair_)({in.left_t, in.left_t1, in.intrinsics.to(options), in.baseline_m.to(options), R_init,
-                               t_init, t.disparity, t.features, t1.disparity, t1.features}));
+                               t_init, t.disparity, t.features, t.flow_features, t1.disparity, t1.features,
+                               t1.flow_features}));
   }
 
  private:

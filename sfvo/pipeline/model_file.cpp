@@ -9,6 +9,7 @@
 #include "sfvo/core/error.h"
 #include "sfvo/core/finite_check.h"
 #include "sfvo/core/zip_checksums.h"
+#include "sfvo/model/unimatch/norm_operators.h"
 #include "sfvo/solver/pnp.h"
 
 namespace sfvo::pipeline {
@@ -26,6 +27,9 @@ namespace {
 torch::jit::Module read_torchscript(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) throw_input_error(path, "model file not found");
   verify_zip_file_checksums(path);
+  // An export made with ExportOptions::norm_kernels calls sfvo:: operators, which TorchScript
+  // resolves as it loads the code.
+  unimatch::register_norm_operators();
   try {
     return torch::jit::load(path, torch::kCPU);
   } catch (const c10::Error& e) {
@@ -114,6 +118,18 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
       throw_input_error(path, 0, "attention_dtype float32 or float16", "'" + model.attention_dtype + "'");
     }
   }
+  if (m.hasattr("precision")) {
+    model.precision = attribute(m, path, "precision", &c10::IValue::isString, "str").toStringRef();
+    if (model.precision != "float32" && model.precision != "bfloat16" && model.precision != "float16") {
+      throw_input_error(path, 0, "precision float32, bfloat16 or float16", "'" + model.precision + "'");
+    }
+  }
+  if (m.hasattr("norm_kernels")) {
+    model.norm_kernels = attribute(m, path, "norm_kernels", &c10::IValue::isString, "str").toStringRef();
+    if (model.norm_kernels != "libtorch" && model.norm_kernels != "sfvo") {
+      throw_input_error(path, 0, "norm_kernels libtorch or sfvo", "'" + model.norm_kernels + "'");
+    }
+  }
   // Strict float32 asked for (TF32 off) cannot be had from a trace that holds float16 attention.
   if (model.attention_dtype == "float16" && device.is_cuda() && !at::globalContext().allowTF32CuBLAS()) {
     throw_input_error(path, 0, "a model traced in strict float32 (sfvo_export --no-tf32) while TF32 is off",
@@ -157,14 +173,21 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
  public:
   explicit TorchScriptNetwork(SfvoModelFile model) : model_(std::move(model)) {
     if (model_.solver) solver_ = PnpSolver(*model_.solver);
+    // Exports from session 25 on also compute each frame's flow features once, with its stereo.
+    per_frame_flow_features_ =
+        solver_ && model_.module.find_method("frame") && model_.module.find_method("frame_pair_problem");
   }
 
   StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) override {
-    const auto out = model_.module.get_method("stereo")({left, right});
-    TORCH_CHECK(out.isTuple() && out.toTupleRef().elements().size() == 2, "SFVO model: expected a pair from stereo, got ",
-                out.tagKind());
-    const auto& e = out.toTupleRef().elements();
-    return {e[0].toTensor(), e[1].toTensor()};
+    const char* method = per_frame_flow_features_ ? "frame" : "stereo";
+    const size_t count = per_frame_flow_features_ ? 3 : 2;
+    const auto out = model_.module.get_method(method)({left, right});
+    TORCH_CHECK(out.isTuple() && out.toTupleRef().elements().size() == count, "SFVO model: expected a ", count,
+                "-tuple from ", method, ", got ", out.tagKind());
+    // A vector, not the tuple's elements: GCC 12 takes a 3-tuple's inline storage for every
+    // tuple of this file and warns on each index past it (-Warray-bounds).
+    const auto e = out.toTupleRef().elements().vec();
+    return {e[0].toTensor(), e[1].toTensor(), count == 3 ? e[2].toTensor() : torch::Tensor()};
   }
 
   NetworkFields pair(const NetworkInputs& in, const StereoState& t, const StereoState& t1) override {
@@ -176,7 +199,7 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
                                                           t1.features, in.intrinsics, in.baseline_m, R_init, t_init});
     TORCH_CHECK(output.isTuple() && output.toTupleRef().elements().size() == 12,
                 "SFVO model: expected a 12-tuple from pair, got ", output.tagKind());
-    const auto& e = output.toTupleRef().elements();
+    const auto e = output.toTupleRef().elements().vec();
     NetworkFields f;
     f.R_next_cur = e[0].toTensor();
     f.t_next_cur = e[1].toTensor();
@@ -198,11 +221,16 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
  private:
   NetworkFields solve_pair_problem(const NetworkInputs& in, const StereoState& t, const StereoState& t1,
                                    const torch::Tensor& R_init, const torch::Tensor& t_init) {
-    const auto output = model_.module.get_method("pair_problem")(
-        {in.left_t, in.left_t1, t.disparity, t.features, t1.disparity, t1.features, in.intrinsics, in.baseline_m});
-    TORCH_CHECK(output.isTuple() && output.toTupleRef().elements().size() == 15,
-                "SFVO model: expected a 15-tuple from pair_problem, got ", output.tagKind());
-    const auto& e = output.toTupleRef().elements();
+    const bool given = per_frame_flow_features_ && t.flow_features.defined() && t1.flow_features.defined();
+    const auto output =
+        given ? model_.module.get_method("frame_pair_problem")({in.left_t, in.left_t1, t.disparity, t.features,
+                                                                t.flow_features, t1.disparity, t1.features,
+                                                                t1.flow_features, in.intrinsics, in.baseline_m})
+              : model_.module.get_method("pair_problem")({in.left_t, in.left_t1, t.disparity, t.features, t1.disparity,
+                                                          t1.features, in.intrinsics, in.baseline_m});
+    TORCH_CHECK(output.isTuple() && output.toTupleRef().elements().size() == 15, "SFVO model: expected a 15-tuple from ",
+                given ? "frame_pair_problem" : "pair_problem", ", got ", output.tagKind());
+    const auto e = output.toTupleRef().elements().vec();
     NetworkFields f;
     f.disparity_t = e[0].toTensor();
     f.disparity_t1 = e[1].toTensor();
@@ -233,6 +261,7 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
 
   SfvoModelFile model_;
   PnpSolver solver_{nullptr};
+  bool per_frame_flow_features_ = false;  ///< stereo() calls `frame`, pair() frame_pair_problem
 };
 
 }  // namespace

@@ -35,6 +35,12 @@ struct SfvoModelFile {
   /// float32 attention in the float16 kernels whatever the runtime's TF32 setting (exports before
   /// the attribute: float32).
   std::string attention_dtype = "float32";
+  /// "float32", or "bfloat16" / "float16" for a mixed-precision export (sfvo_export --precision:
+  /// CUDA autocast traced in; exports before the attribute: float32).
+  std::string precision = "float32";
+  /// "libtorch", or "sfvo" where the export calls the fused norms as sfvo:: operators
+  /// (sfvo_export --norm-kernels; exports before the attribute: libtorch).
+  std::string norm_kernels = "libtorch";
   /// The traced solver's options, where the export has pair_problem and records them all (exports
   /// before it do not): the runtime then solves pair_problem's correspondences itself, with the
   /// fused CUDA kernel on CUDA (solver implementation auto).
@@ -50,7 +56,9 @@ SfvoModelFile load_sfvo_model(const std::string& path, const torch::Device& devi
 /// The model as the odometry's network: its `stereo` method per frame, and per frame pair its
 /// `pair_problem` method solved by PnpSolver with SfvoModelFile::solver (or, for an export without
 /// it, its `pair` method, solver traced in): correspondences, confidence and the PnP warm-started
-/// from the odometry's previous motion.
+/// from the odometry's previous motion. Where the export has `frame` and `frame_pair_problem`
+/// (and records the solver), those take their place: each frame's flow CNN features are then
+/// computed once, with its stereo, and carried in StereoState::flow_features.
 std::shared_ptr<CorrespondenceNetwork> torchscript_network(SfvoModelFile model);
 
 }  // namespace sfvo::pipeline

@@ -30,9 +30,11 @@ struct NetworkInputs {
 };
 
 /// One frame's stereo result, opaque to the pipeline: kept from frame t+1 of a pair and reused as
-/// frame t of the next, so that each frame is stereo-matched once.
+/// frame t of the next, so that each frame is stereo-matched once. flow_features, the flow
+/// model's CNN features of the left image, where the model computes them with the stereo
+/// (undefined for exports that predate it: their pair computes them).
 struct StereoState {
-  torch::Tensor disparity, features;
+  torch::Tensor disparity, features, flow_features;
 };
 
 /// A model as the odometry runs it: the in-process SfvoNetwork while training validates

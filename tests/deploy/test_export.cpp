@@ -60,11 +60,13 @@ Case scene_case(int64_t seed) {
   return c;
 }
 
-std::string export_to_file(sfvo::model::SfvoNetwork& net, const std::string& name, bool half_weights = false) {
+std::string export_to_file(sfvo::model::SfvoNetwork& net, const std::string& name, bool half_weights = false,
+                           sfvo::deploy::ExportPrecision precision = sfvo::deploy::ExportPrecision::kFloat32) {
   sfvo::deploy::ExportOptions options;
   options.height = kH;
   options.width = kW;
   options.half_weights = half_weights;
+  options.precision = precision;
   options.config_json = "{\"note\": \"test\"}";
   auto module = sfvo::deploy::export_network(net, options);
   const std::string path = sfvo::test::make_temp_dir("sfvo_export") + "/" + name;
@@ -308,12 +310,15 @@ TEST_CASE("the runtime solves pair_problem with the traced solver's options to t
                           .elements();
     // The pose moves away from the warm start, so equal poses are the solve's, not the input's.
     REQUIRE(relative_error(pair[1].toTensor(), c.inputs.t_init) > 1e-2);
-    CHECK(relative_error(fields.R_next_cur, pair[0].toTensor()) <= 1e-6);
-    CHECK(relative_error(fields.t_next_cur, pair[1].toTensor()) <= 1e-6);
+    // The runtime takes `frame`'s flow features (frame_pair_problem): the flow backbone ran on one
+    // image, not on a batch of two, and sums in another order: 1e-6 on the flow, up to 3e-5 on this
+    // random network's translation.
+    CHECK(relative_error(fields.R_next_cur, pair[0].toTensor()) <= 1e-5);
+    CHECK(relative_error(fields.t_next_cur, pair[1].toTensor()) <= 1e-4);
     CHECK(fields.pose_valid.equal(pair[2].toTensor()));
-    CHECK(relative_error(fields.flow_backward, pair[6].toTensor()) <= 1e-6);
+    CHECK(relative_error(fields.flow_backward, pair[6].toTensor()) <= 1e-5);
     REQUIRE(fields.translation_forward.defined());
-    CHECK(relative_error(fields.translation_backward, pair[11].toTensor()) <= 1e-6);
+    CHECK(relative_error(fields.translation_backward, pair[11].toTensor()) <= 1e-5);
   }
 }
 
@@ -461,4 +466,210 @@ TEST_CASE("on CUDA a trace made with TF32 allowed holds float16 attention, which
   at::globalContext().setAllowTF32CuBLAS(true);
   CHECK(sfvo::pipeline::load_sfvo_model(fast, cuda).attention_dtype == "float16");
   at::globalContext().setAllowTF32CuBLAS(false);
+}
+
+TEST_CASE("frame computes each frame's flow features once, and frame_pair_problem gives pair_problem's result",
+          "[deploy][export]") {
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  const auto model = sfvo::pipeline::load_sfvo_model(export_to_file(net, "frames.pt"), torch::kCPU);
+  auto module = model.module;
+  const auto c = scene_case(39);
+  torch::NoGradGuard no_grad;
+  const auto frame = module.get_method("frame")({c.inputs.left_t, c.inputs.right_t}).toTupleRef().elements();
+  const auto stereo = module.get_method("stereo")({c.inputs.left_t, c.inputs.right_t}).toTupleRef().elements();
+  REQUIRE(frame.size() == 3);
+  CHECK(relative_error(frame[0].toTensor(), stereo[0].toTensor()) <= 1e-6);
+  CHECK(relative_error(frame[2].toTensor(), net->flow_features(c.inputs.left_t)) <= 1e-6);
+  const auto frame1 = module.get_method("frame")({c.inputs.left_t1, c.inputs.right_t1}).toTupleRef().elements();
+  const auto given = module.get_method("frame_pair_problem")({c.inputs.left_t, c.inputs.left_t1, frame[0], frame[1],
+                                                             frame[2], frame1[0], frame1[1], frame1[2],
+                                                             c.inputs.intrinsics, c.inputs.baseline_m})
+                         .toTupleRef()
+                         .elements();
+  const auto computed = module.get_method("pair_problem")({c.inputs.left_t, c.inputs.left_t1, frame[0], frame[1],
+                                                          frame1[0], frame1[1], c.inputs.intrinsics,
+                                                          c.inputs.baseline_m})
+                            .toTupleRef()
+                            .elements();
+  REQUIRE(given.size() == computed.size());
+  // The backbone on one image instead of a batch of two sums in another order (1.4e-6 on the flow).
+  for (size_t i = 0; i < given.size(); ++i) {
+    INFO("pair_problem field " << i);
+    const auto a = given[i].toTensor(), b = computed[i].toTensor();
+    if (a.is_floating_point()) {
+      CHECK(relative_error(a, b) <= 1e-5);
+    } else {
+      CHECK(a.equal(b));
+    }
+  }
+  // Other images' features change the answer: the method reads them instead of the images.
+  const auto other = module.get_method("frame_pair_problem")({c.inputs.left_t, c.inputs.left_t1, frame[0], frame[1],
+                                                             frame1[2], frame1[0], frame1[1], frame[2],
+                                                             c.inputs.intrinsics, c.inputs.baseline_m})
+                         .toTupleRef()
+                         .elements();
+  CHECK(relative_error(other[2].toTensor(), computed[2].toTensor()) > 1e-2);  // the forward flow
+  // The odometry's network carries the features from `frame` to frame_pair_problem.
+  auto network = sfvo::pipeline::torchscript_network(model);
+  CHECK(network->stereo(c.inputs.left_t, c.inputs.right_t).flow_features.defined());
+}
+
+TEST_CASE("mixed-precision export names its precision and is refused off CUDA", "[deploy][export]") {
+  using sfvo::deploy::ExportPrecision;
+  CHECK(sfvo::deploy::export_precision_from_string("bf16") == ExportPrecision::kBFloat16);
+  CHECK(sfvo::deploy::export_precision_from_string("fp16") == ExportPrecision::kFloat16);
+  CHECK(sfvo::deploy::to_string(sfvo::deploy::export_precision_from_string("fp32")) == "float32");
+  CHECK_THROWS_WITH(sfvo::deploy::export_precision_from_string("int8"), Catch::Contains("'int8'"));
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  CHECK_THROWS_WITH(export_to_file(net, "bf16.pt", false, ExportPrecision::kBFloat16),
+                    Catch::Contains("bfloat16") && Catch::Contains("CUDA"));
+  const auto model = sfvo::pipeline::load_sfvo_model(export_to_file(net, "fp32.pt"), torch::kCPU);
+  CHECK(model.precision == "float32");
+  auto altered = model.module.clone();
+  altered._ivalue()->setAttr("precision", std::string("int8"));
+  const std::string bad = sfvo::test::make_temp_dir("sfvo_export_bad") + "/int8.pt";
+  altered.save(bad);
+  CHECK_THROWS_WITH(sfvo::pipeline::load_sfvo_model(bad, torch::kCPU),
+                    Catch::Contains(bad) && Catch::Contains("precision float32, bfloat16 or float16"));
+}
+
+TEST_CASE("on CUDA a bf16 export computes in bf16 and returns float32 fields near the fp32 export's",
+          "[deploy][export][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  const torch::Device cuda(torch::kCUDA);
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  net->to(cuda);
+  const auto mixed =
+      sfvo::pipeline::load_sfvo_model(export_to_file(net, "cuda_bf16.pt", false, sfvo::deploy::ExportPrecision::kBFloat16), cuda);
+  const auto plain = sfvo::pipeline::load_sfvo_model(export_to_file(net, "cuda_fp32.pt"), cuda);
+  CHECK(mixed.precision == "bfloat16");
+  const auto c = scene_case(40);
+  auto on_cuda = [&](const torch::Tensor& t) { return t.to(cuda); };
+  sfvo::pipeline::NetworkInputs in{on_cuda(c.inputs.left_t), on_cuda(c.inputs.right_t), on_cuda(c.inputs.left_t1),
+                                   on_cuda(c.inputs.right_t1), on_cuda(c.inputs.intrinsics), on_cuda(c.inputs.baseline_m),
+                                   on_cuda(c.inputs.R_init), on_cuda(c.inputs.t_init)};
+  torch::NoGradGuard no_grad;
+  auto run = [&](const sfvo::pipeline::SfvoModelFile& model) {
+    auto network = sfvo::pipeline::torchscript_network(model);
+    const auto t = network->stereo(in.left_t, in.right_t), t1 = network->stereo(in.left_t1, in.right_t1);
+    return std::make_pair(t, network->pair(in, t, t1));
+  };
+  const auto [mixed_state, mixed_fields] = run(mixed);
+  const auto [plain_state, plain_fields] = run(plain);
+  // Autocast traced in: the kept features are bf16 without autocast at run time.
+  CHECK(mixed_state.features.scalar_type() == torch::kBFloat16);
+  CHECK(mixed_state.flow_features.scalar_type() == torch::kBFloat16);
+  CHECK(plain_state.features.scalar_type() == torch::kFloat32);
+  for (const auto* t : {&mixed_fields.disparity_t, &mixed_fields.flow_forward, &mixed_fields.rotation_forward,
+                        &mixed_fields.translation_backward, &mixed_fields.R_next_cur, &mixed_fields.t_next_cur}) {
+    CHECK(t->scalar_type() == torch::kFloat32);
+    CHECK(torch::isfinite(*t).all().item<bool>());
+  }
+  const double disparity = relative_error(mixed_fields.disparity_t, plain_fields.disparity_t);
+  const double flow = relative_error(mixed_fields.flow_forward, plain_fields.flow_forward);
+  const double rotation = relative_error(mixed_fields.R_next_cur, plain_fields.R_next_cur);
+  WARN("bf16 export - fp32 export, relative: disparity " << disparity << ", flow " << flow << ", rotation " << rotation);
+  // bf16 keeps 8 bits of mantissa: loose bounds for its rounding, tight enough to catch a field of
+  // the wrong input or a cast lost on the way.
+  CHECK(disparity > 0.0);
+  CHECK(disparity <= 0.1);
+  CHECK(flow <= 0.1);
+  CHECK(rotation <= 0.02);
+}
+
+namespace {
+
+int count_kind(const torch::jit::Module& module, const char* method, const char* kind) {
+  int n = 0;
+  for (const auto* node : module.get_method(method).graph()->nodes()) {
+    n += node->kind().toQualString() == std::string(kind) ? 1 : 0;
+  }
+  return n;
+}
+
+std::string export_with_norm_kernels(sfvo::model::SfvoNetwork& net, const std::string& name) {
+  sfvo::deploy::ExportOptions options;
+  options.height = kH;
+  options.width = kW;
+  options.norm_kernels = true;
+  options.config_json = "{}";
+  auto module = sfvo::deploy::export_network(net, options);
+  const std::string path = sfvo::test::make_temp_dir("sfvo_export") + "/" + name;
+  sfvo::deploy::save_module(module, path);
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("an export with the norm kernels calls the sfvo:: operators and computes the plain export's result",
+          "[deploy][export]") {
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  const auto kernels = sfvo::pipeline::load_sfvo_model(export_with_norm_kernels(net, "norm_kernels.pt"), torch::kCPU);
+  const auto plain = sfvo::pipeline::load_sfvo_model(export_to_file(net, "plain.pt"), torch::kCPU);
+  CHECK(kernels.norm_kernels == "sfvo");
+  CHECK(plain.norm_kernels == "libtorch");
+  // Per frame: the stereo and the flow backbones' instance norms, and the stereo transformer's
+  // layer norms; the pair: the flow transformer's and the confidence head's.
+  CHECK(count_kind(kernels.module, "frame", "sfvo::instance_norm") > 0);
+  CHECK(count_kind(kernels.module, "frame", "sfvo::layer_norm") > 0);
+  CHECK(count_kind(kernels.module, "frame_pair_problem", "sfvo::layer_norm") > 0);
+  CHECK(count_kind(kernels.module, "frame_pair_problem", "sfvo::instance_norm") == 0);  // no backbone runs
+  CHECK(count_kind(plain.module, "frame", "sfvo::instance_norm") == 0);
+  CHECK(count_kind(plain.module, "frame", "aten::instance_norm") + count_kind(plain.module, "frame", "aten::batch_norm") > 0);
+  const auto c = scene_case(41);
+  sfvo::pipeline::NetworkInputs in{c.inputs.left_t, c.inputs.right_t, c.inputs.left_t1, c.inputs.right_t1,
+                                   c.inputs.intrinsics, c.inputs.baseline_m, c.inputs.R_init, c.inputs.t_init};
+  torch::NoGradGuard no_grad;
+  auto run = [&](const sfvo::pipeline::SfvoModelFile& model) {
+    auto network = sfvo::pipeline::torchscript_network(model);
+    return network->pair(in, network->stereo(in.left_t, in.right_t), network->stereo(in.left_t1, in.right_t1));
+  };
+  const auto a = run(kernels), b = run(plain);
+  CHECK(relative_error(a.disparity_t1, b.disparity_t1) <= 1e-5);
+  CHECK(relative_error(a.flow_backward, b.flow_backward) <= 1e-5);
+  CHECK(relative_error(a.translation_forward, b.translation_forward) <= 1e-5);
+  CHECK(relative_error(a.t_next_cur, b.t_next_cur) <= 1e-4);
+}
+
+TEST_CASE("on CUDA an export with the norm kernels gives the plain export's fields, in fp32 and in fp16",
+          "[deploy][export][cuda]") {
+  if (!sfvo::test::cuda_or_skip()) return;
+  const torch::Device cuda(torch::kCUDA);
+  auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
+  net->to(cuda);
+  const auto c = scene_case(42);
+  auto on_cuda = [&](const torch::Tensor& t) { return t.to(cuda); };
+  sfvo::pipeline::NetworkInputs in{on_cuda(c.inputs.left_t), on_cuda(c.inputs.right_t), on_cuda(c.inputs.left_t1),
+                                   on_cuda(c.inputs.right_t1), on_cuda(c.inputs.intrinsics), on_cuda(c.inputs.baseline_m),
+                                   on_cuda(c.inputs.R_init), on_cuda(c.inputs.t_init)};
+  torch::NoGradGuard no_grad;
+  auto run = [&](const std::string& path) {
+    auto network = sfvo::pipeline::torchscript_network(sfvo::pipeline::load_sfvo_model(path, cuda));
+    return network->pair(in, network->stereo(in.left_t, in.right_t), network->stereo(in.left_t1, in.right_t1));
+  };
+  for (const auto precision : {sfvo::deploy::ExportPrecision::kFloat32, sfvo::deploy::ExportPrecision::kFloat16}) {
+    sfvo::deploy::ExportOptions options;
+    options.height = kH;
+    options.width = kW;
+    options.precision = precision;
+    options.config_json = "{}";
+    const std::string dir = sfvo::test::make_temp_dir("sfvo_export_cuda");
+    auto plain_module = sfvo::deploy::export_network(net, options);
+    sfvo::deploy::save_module(plain_module, dir + "/plain.pt");
+    options.norm_kernels = true;
+    auto kernel_module = sfvo::deploy::export_network(net, options);
+    sfvo::deploy::save_module(kernel_module, dir + "/kernels.pt");
+    const auto a = run(dir + "/kernels.pt"), b = run(dir + "/plain.pt");
+    const double disparity = relative_error(a.disparity_t1, b.disparity_t1);
+    const double flow = relative_error(a.flow_forward, b.flow_forward);
+    const double weights = relative_error(a.translation_forward, b.translation_forward);
+    WARN(sfvo::deploy::to_string(precision) << " export, norm kernels - LibTorch's, relative: disparity " << disparity
+                                            << ", flow " << flow << ", translation weights " << weights);
+    // fp32: the kernels' rounding against cuDNN's (the eager network's bound, 1e-3); fp16: both
+    // round to 11 bits, but at different places.
+    const double bound = precision == sfvo::deploy::ExportPrecision::kFloat32 ? 1e-3 : 5e-2;
+    CHECK(disparity <= bound);
+    CHECK(flow <= bound);
+    CHECK(weights <= bound);
+  }
 }

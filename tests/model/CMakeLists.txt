@@ -1,4 +1,5 @@
 set(_model_tests
+  test_norm_operators.cpp
   test_unimatch_attention.cpp
   test_unimatch_cuda.cpp
   test_unimatch_instance_norm.cpp

@@ -42,7 +42,12 @@ std::vector<std::string> split(const std::string& text) {
 
 void reset_peak_memory(const torch::Device& device) {
 #ifdef SFVO_BENCH_CUDA_STATS
-  if (device.is_cuda()) c10::cuda::CUDACachingAllocator::resetPeakStats(device.has_index() ? device.index() : 0);
+  if (device.is_cuda()) {
+    // Cached blocks of earlier rows (a graph's pool among them) would count in this row's
+    // reservation; what live tensors and graphs hold stays.
+    c10::cuda::CUDACachingAllocator::emptyCache();
+    c10::cuda::CUDACachingAllocator::resetPeakStats(device.has_index() ? device.index() : 0);
+  }
 #else
   (void)device;
 #endif
@@ -53,6 +58,18 @@ double peak_memory_mib(const torch::Device& device) {
   if (device.is_cuda()) {
     const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
     return static_cast<double>(stats.allocated_bytes[0].peak) / (1 << 20);  // 0: StatType::AGGREGATE
+  }
+#else
+  (void)device;
+#endif
+  return -1.0;
+}
+
+double peak_reserved_mib(const torch::Device& device) {
+#ifdef SFVO_BENCH_CUDA_STATS
+  if (device.is_cuda()) {
+    const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
+    return static_cast<double>(stats.reserved_bytes[0].peak) / (1 << 20);
   }
 #else
   (void)device;

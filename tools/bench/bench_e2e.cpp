@@ -63,6 +63,7 @@ Frames make_frames(const Size& size, int64_t count, const torch::Device& device)
 struct Measurement {
   double ms_per_frame = 0.0;
   double peak_mib = -1.0;
+  double reserved_mib = -1.0;
   std::map<std::string, double> stage_ms;
 };
 
@@ -76,7 +77,7 @@ Measurement time_frames(const torch::Device& device, int warmup, int iters, Step
     step(k);
     if (k > warmup) times.push_back(watch.elapsed_s() * 1e3);
   }
-  return {median(times), peak_memory_mib(device), {}};
+  return {median(times), peak_memory_mib(device), peak_reserved_mib(device), {}};
 }
 
 // The odometry's loop over the C++ network: stereo of the new frame, then the pair with the kept
@@ -146,6 +147,7 @@ void print_row(const char* what, const Size& size, const std::string& precision,
   std::printf("e2e %-9s %4ldx%-5ld %-4s %9.2f ms/frame %8.1f frames/s", what, static_cast<long>(size.height),
               static_cast<long>(size.width), precision.c_str(), m.ms_per_frame, 1e3 / m.ms_per_frame);
   if (device.is_cuda()) std::printf("  peak %8.1f MiB", m.peak_mib);
+  if (device.is_cuda() && m.reserved_mib >= 0) std::printf("  reserved %8.1f MiB", m.reserved_mib);
   std::printf("\n");
   std::fflush(stdout);
 }
@@ -166,6 +168,7 @@ int run_e2e(int argc, char** argv) {
       ("iters", "timed frames", cxxopts::value<int>()->default_value("30"))
       ("tf32", "allow TF32 matmuls/convolutions on CUDA for fp32")
       ("no-export", "skip the exported TorchScript model")
+      ("export-norm-kernels", "export with the norms as sfvo:: operators (the fused CUDA kernels in the export)")
       ("recompute-flow-features", "recompute the flow CNN features of frame t (the C++ network rows keep frame t+1's)")
       ("cuda-graph", "also time a CUDA graph replay of each frame's step")
       ("profile", "write a profiler trace of the network per precision to PREFIX.<precision>.json",
@@ -270,11 +273,14 @@ int run_e2e(int argc, char** argv) {
         std::fflush(stdout);
       });
 #ifdef SFVO_FULL_BUILD
-      if (precision == "fp32" && !args.count("no-export")) {
+      // Mixed precision is traced into the export (autocast at trace time, none at run time).
+      if (!args.count("no-export") && (precision == "fp32" || device.is_cuda())) {
         deploy::ExportOptions export_options;
         export_options.height = size.height;
         export_options.width = size.width;
         export_options.config_json = "{}";
+        export_options.precision = deploy::export_precision_from_string(precision);
+        export_options.norm_kernels = args.count("export-norm-kernels") > 0;
         auto module = deploy::export_network(network, export_options);
         // Through a file and the inference loader, as sfvo_infer runs it: `stereo` per frame, then
         // `pair_problem` and the solve (the fused kernel on CUDA).
@@ -342,7 +348,7 @@ int run_e2e(int argc, char** argv) {
               time_cuda_graph_step(graph_network, frames.left, frames.right, frames.intrinsics, frames.baseline, warmup, iters,
                                    reuse_flow_features);
           if (graph.error.empty()) {
-            print_row("graph", size, precision, {graph.ms_per_frame, graph.peak_mib, {}}, device);
+            print_row("graph", size, precision, {graph.ms_per_frame, graph.peak_mib, graph.reserved_mib, {}}, device);
           } else {
             std::printf("e2e graph     %4ldx%-5ld %-4s capture failed: %s\n", static_cast<long>(size.height),
                         static_cast<long>(size.width), precision.c_str(), graph.error.c_str());

@@ -33,6 +33,7 @@ GraphTiming time_cuda_graph(const std::function<void()>& step, const std::functi
   }
   result.ms_per_frame = median(times);
   result.peak_mib = peak_memory_mib(device);
+  result.reserved_mib = peak_reserved_mib(device);
   return result;
 }
 

@@ -13,6 +13,7 @@ namespace sfvo::bench {
 struct GraphTiming {
   double ms_per_frame = 0.0;  ///< median over the timed replays, buffer copies included
   double peak_mib = -1.0;
+  double reserved_mib = -1.0;
   std::string error;  ///< why no graph could be captured (empty when timed)
 };
 

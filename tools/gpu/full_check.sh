@@ -78,11 +78,16 @@ stage bench_attention 40 "$bench" attention --tf32
 mkdir -p .device/traces
 profile=(--profile .device/traces/e2e --profile-frames 5)
 grep -q "SFVO_BENCH_PROFILER:BOOL=OFF" "$build/CMakeCache.txt" && profile=()
-stage bench_e2e ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16 --cuda-graph "${profile[@]}"
-if [[ "$stages" == all || ",$stages," == *",e2e,"* ]]; then
+[ "${SFVO_E2E_PROFILE:-1}" = 0 ] && profile=()  # a short lease: the figures without the trace
+stage bench_e2e ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16,fp16 --cuda-graph "${profile[@]}"
+if [[ "$stages" == all || ",$stages," == *",e2e,"* ]] && [ ${#profile[@]} -gt 0 ]; then
   python3 tools/gpu/summarise_trace.py .device/traces/e2e.fp32.json .device/traces/e2e.bf16.json \
     --frames 5 --top 30 --out-dir "$out" || echo "summarise_trace: exit $?"
 fi
+# The exports with the norms as the sfvo:: operators (the fused kernels in the export), each
+# precision traced in; the network rows repeat bench_e2e's.
+stage bench_e2e_kernels ${SFVO_E2E_LIMIT:-150} "$bench" e2e --tf32 --precisions fp32,bf16,fp16 --cuda-graph \
+  --export-norm-kernels
 # The tensor solver (SVD) in the same pipeline, for the before/after of the fused kernel.
 stage bench_e2e_tensor 90 "$bench" e2e --tf32 --precisions fp32 --solver tensor --no-export
 # The sync-free quaternion rotation update without a graph (auto is the SVD).

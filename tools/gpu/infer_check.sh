@@ -4,9 +4,12 @@
 # exported there for CUDA at that size; once plainly and once with --cuda-graph. Prints both run
 # summaries (frames/s, mean stage times), the median stage times per frame after the first three
 # frames, and how far apart the two trajectories are.
-# Usage: infer_check.sh BUILD_DIR SOURCE, SOURCE a training checkpoint (.pt) or an experiment
-# config (.json: its untrained network, when no checkpoint fits beside the other carried files;
-# the timings and the comparison hold, the trajectory itself means nothing).
+# Then, for a trained SOURCE, the accuracy cost of mixed precision as a user meets it: the model
+# exported in fp32, bf16 and fp16 (the last two with --norm-kernels), each run with --cuda-graph
+# over a held-out 640x192 sequence (seed 9001, 60 frames) and scored by sfvo_eval.
+# Usage: infer_check.sh BUILD_DIR SOURCE, SOURCE a training checkpoint or an exported model (.pt)
+# or an experiment config (.json: its untrained network, when no checkpoint fits beside the other
+# carried files; the timings and the comparison hold, the trajectory itself means nothing).
 set -euo pipefail
 build=$1 source=$2
 data=.device-data/kitti_480
@@ -37,4 +40,34 @@ for mode in ("plain", "graph"):
     stages = [k for k in records[0] if k not in ("frame", "total_s")]
     medians = {k: statistics.median(float(r[k]) for r in records) * 1e3 for k in stages + ["total_s"]}
     print(f"{mode:5s} median ms per frame after 3: " + "  ".join(f"{k[:-2]} {v:.2f}" for k, v in medians.items()))
+PY
+[[ "$source" == *.json ]] && exit 0
+acc=.device-data/kitti_static
+if [ ! -d "$acc" ]; then
+  "$build/tools/sfvo_synth" --out "$acc" --frames 60 --seed 9001 --width 640 --height 192 --no-gray \
+    --textures .device/shared/textures >/dev/null
+fi
+for precision in fp32 bf16 fp16; do
+  kernels=()
+  [ "$precision" != fp32 ] && kernels=(--norm-kernels)
+  "$build/tools/sfvo_export" --checkpoint "$source" --out ".device-data/model_$precision.pt" --height 192 --width 640 \
+    --device cuda --precision "$precision" "${kernels[@]}"
+  "$build/infer/sfvo_infer" --model ".device-data/model_$precision.pt" --device cuda --root "$acc" --sequence 00 \
+    --cuda-graph --no-progress --out ".device-data/static_$precision.txt" --save-ground-truth .device-data/static_gt.txt \
+    --timing ".device-data/static_timing_$precision.csv"
+  "$build/tools/sfvo_eval" --gt .device-data/static_gt.txt --est ".device-data/static_$precision.txt" --format kitti \
+    --json ".device-data/static_$precision.json" >/dev/null
+done
+python3 - <<'PY'
+import json
+def rows(path):
+    return [[float(x) for x in line.split()] for line in open(path) if line.strip()]
+reference = rows(".device-data/static_fp32.txt")
+for p in ("fp32", "bf16", "fp16"):
+    m = json.load(open(f".device-data/static_{p}.json"))
+    est = rows(f".device-data/static_{p}.txt")
+    gap = max(abs(x - y) for ra, rb in zip(reference, est) for x, y in zip(ra, rb))
+    print(f"held-out 640x192, {p}: ATE {m['ate_rmse']:.4f} m  RPE_t {m['rpe_trans_rmse']:.4f} m  "
+          f"RPE_r {m['rpe_rot_deg_rmse']:.4f} deg  KITTI t_err {m['kitti_t_err_percent']}  "
+          f"max |pose - fp32 pose| {gap:.3e}")
 PY

@@ -62,15 +62,22 @@ MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tens
 
   MatchOutput out;
   const int64_t b = image0.size(0);
-  if (request.image0_features.defined()) {
-    const auto& given = request.image0_features;
-    TORCH_CHECK(given.dim() == 4 && given.size(0) == b && given.size(1) == options_.feature_channels &&
-                    given.size(2) == image0.size(2) / 8 && given.size(3) == image0.size(3) / 8 &&
-                    given.device() == image0.device(),
-                "UniMatch: expected image0_features [", b, ", ", options_.feature_channels, ", ", image0.size(2) / 8,
-                ", ", image0.size(3) / 8, "] on ", image0.device(), ", got ", given.sizes(), " on ", given.device());
-    const auto computed = backbone_features(image1, task);  // [B, C, h, w]
-    out.backbone_features = torch::cat({given.to(computed.scalar_type()), computed}, 0);  // [2B, C, h, w]
+  if (request.image0_features.defined() || request.image1_features.defined()) {
+    // Features an earlier pass computed stand in for the backbone's run on their image.
+    auto features = [&](const torch::Tensor& given, const torch::Tensor& image, const char* name) {
+      if (!given.defined()) return backbone_features(image, task);  // [B, C, h, w]
+      TORCH_CHECK(given.dim() == 4 && given.size(0) == b && given.size(1) == options_.feature_channels &&
+                      given.size(2) == image.size(2) / 8 && given.size(3) == image.size(3) / 8 &&
+                      given.device() == image.device(),
+                  "UniMatch: expected ", name, " [", b, ", ", options_.feature_channels, ", ", image.size(2) / 8, ", ",
+                  image.size(3) / 8, "] on ", image.device(), ", got ", given.sizes(), " on ", given.device());
+      return given;
+    };
+    auto f0 = features(request.image0_features, image0, "image0_features");
+    auto f1 = features(request.image1_features, image1, "image1_features");
+    // Kept features may come from another precision (a first frame outside autocast).
+    const auto dtype = request.image1_features.defined() ? f0.scalar_type() : f1.scalar_type();
+    out.backbone_features = torch::cat({f0.to(dtype), f1.to(dtype)}, 0);  // [2B, C, h, w]
   } else {
     const auto images = flow ? normalize_imagenet(torch::cat({image0, image1}, 0)) : torch::cat({image0, image1}, 0);
     out.backbone_features = backbone->forward(images);  // [2B, C, h, w]

@@ -25,6 +25,9 @@ struct MatchRequest {
   /// the backbone then runs on image1 alone. Over a sequence, frame t+1's image1 is the next
   /// pair's image0. Shapes: [B, C, h, w].
   torch::Tensor image0_features;
+  /// image1's, likewise (optional): with both given the backbone does not run (a runner that
+  /// computes each frame's features once, with its stereo).
+  torch::Tensor image1_features;
 };
 
 /// The stages of one UniMatch forward pass. B' = 2B for bidirectional flow (forward first), else B.
