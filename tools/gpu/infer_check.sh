@@ -5,8 +5,9 @@
 # summaries (frames/s, mean stage times), the median stage times per frame after the first three
 # frames, and how far apart the two trajectories are.
 # Then, for a trained SOURCE, the accuracy cost of mixed precision as a user meets it: the model
-# exported in fp32, bf16 and fp16 (the last two with --norm-kernels), each run with --cuda-graph
-# over a held-out 640x192 sequence (seed 9001, 60 frames) and scored by sfvo_eval.
+# exported at its training size in fp32, bf16 and fp16 (the last two with --norm-kernels), each run
+# with --cuda-graph over a held-out 640x192 sequence (seed 9001, 60 frames; sfvo_infer resizes it
+# to the model's size) and scored by sfvo_eval.
 # Usage: infer_check.sh BUILD_DIR SOURCE, SOURCE a training checkpoint or an exported model (.pt)
 # or an experiment config (.json: its untrained network, when no checkpoint fits beside the other
 # carried files; the timings and the comparison hold, the trajectory itself means nothing).
@@ -21,10 +22,14 @@ model=.device-data/model_480x640_cuda.pt
 weights=(--checkpoint "$source")
 [[ "$source" == *.json ]] && weights=(--untrained "$source")
 "$build/tools/sfvo_export" "${weights[@]}" --out "$model" --height 480 --width 640 --device cuda
-for mode in plain graph; do
+# graph_omp1: the graph run with one intra-op CPU thread, to see whether the host's per-frame work
+# (decoding, the correspondences for health and covariance, the residual) pays for its 16.
+for mode in plain graph graph_omp1; do
   flags=()
-  [ "$mode" = graph ] && flags=(--cuda-graph)
-  "$build/infer/sfvo_infer" --model "$model" --device cuda --root "$data" --sequence 00 --no-progress \
+  [ "$mode" != plain ] && flags=(--cuda-graph)
+  threads=()
+  [ "$mode" = graph_omp1 ] && threads=(env OMP_NUM_THREADS=1)
+  "${threads[@]}" "$build/infer/sfvo_infer" --model "$model" --device cuda --root "$data" --sequence 00 --no-progress \
     --out ".device-data/trajectory_$mode.txt" --timing ".device-data/timing_$mode.csv" "${flags[@]}"
 done
 python3 - <<'PY'
@@ -34,7 +39,7 @@ def rows(path):
 a, b = rows(".device-data/trajectory_plain.txt"), rows(".device-data/trajectory_graph.txt")
 diff = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
 print(f"trajectories: {len(a)} and {len(b)} poses, max |plain - graph| over all entries {diff:.3e} m")
-for mode in ("plain", "graph"):
+for mode in ("plain", "graph", "graph_omp1"):
     with open(f".device-data/timing_{mode}.csv") as f:
         records = list(csv.DictReader(f))[3:]
     stages = [k for k in records[0] if k not in ("frame", "total_s")]
@@ -50,7 +55,7 @@ fi
 for precision in fp32 bf16 fp16; do
   kernels=()
   [ "$precision" != fp32 ] && kernels=(--norm-kernels)
-  "$build/tools/sfvo_export" --checkpoint "$source" --out ".device-data/model_$precision.pt" --height 192 --width 640 \
+  "$build/tools/sfvo_export" --checkpoint "$source" --out ".device-data/model_$precision.pt" \
     --device cuda --precision "$precision" "${kernels[@]}"
   "$build/infer/sfvo_infer" --model ".device-data/model_$precision.pt" --device cuda --root "$acc" --sequence 00 \
     --cuda-graph --no-progress --out ".device-data/static_$precision.txt" --save-ground-truth .device-data/static_gt.txt \
@@ -67,7 +72,7 @@ for p in ("fp32", "bf16", "fp16"):
     m = json.load(open(f".device-data/static_{p}.json"))
     est = rows(f".device-data/static_{p}.txt")
     gap = max(abs(x - y) for ra, rb in zip(reference, est) for x, y in zip(ra, rb))
-    print(f"held-out 640x192, {p}: ATE {m['ate_rmse']:.4f} m  RPE_t {m['rpe_trans_rmse']:.4f} m  "
+    print(f"held-out sequence, {p}: ATE {m['ate_rmse']:.4f} m  RPE_t {m['rpe_trans_rmse']:.4f} m  "
           f"RPE_r {m['rpe_rot_deg_rmse']:.4f} deg  KITTI t_err {m['kitti_t_err_percent']}  "
           f"max |pose - fp32 pose| {gap:.3e}")
 PY
