@@ -173,7 +173,7 @@ class TorchScriptNetwork final : public CorrespondenceNetwork {
  public:
   explicit TorchScriptNetwork(SfvoModelFile model) : model_(std::move(model)) {
     if (model_.solver) solver_ = PnpSolver(*model_.solver);
-    // Exports from session 25 on also compute each frame's flow features once, with its stereo.
+    // Newer exports also compute each frame's flow features once, with its stereo.
     per_frame_flow_features_ =
         solver_ && model_.module.find_method("frame") && model_.module.find_method("frame_pair_problem");
   }

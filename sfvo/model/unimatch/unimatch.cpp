@@ -75,7 +75,8 @@ MatchOutput UniMatchImpl::forward(const torch::Tensor& image0, const torch::Tens
     };
     auto f0 = features(request.image0_features, image0, "image0_features");
     auto f1 = features(request.image1_features, image1, "image1_features");
-    // Kept features may come from another precision (a first frame outside autocast).
+    // Kept features may come from another precision (a first frame outside autocast): both in the
+    // dtype of the ones computed now, or of image0's where both are given.
     const auto dtype = request.image1_features.defined() ? f0.scalar_type() : f1.scalar_type();
     out.backbone_features = torch::cat({f0.to(dtype), f1.to(dtype)}, 0);  // [2B, C, h, w]
   } else {
