@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
       ("device", "cpu or cuda (the model's device)", cxxopts::value<std::string>()->default_value("cpu"))
       ("no-tf32", "cuda: strict float32 matrix products and convolutions (TensorFloat-32 is the default there)")
       ("cuda-graph", "cuda: replay the model's per-frame work from CUDA graphs (fixed input size)")
+      ("cpu-threads", "threads of LibTorch's CPU operators (0: one with --device cuda, LibTorch's default with cpu)",
+       cxxopts::value<int>()->default_value("0"))
       ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
       ("solver", "decoupled (paper Alg. 1) or coupled (Gauss-Newton)", cxxopts::value<std::string>()->default_value("decoupled"))
       ("iterations", "solver iterations per frame (warm-started)", cxxopts::value<int>()->default_value("10"))
@@ -81,6 +83,17 @@ int main(int argc, char** argv) {
       throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
     }
     if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"));
+    const int cpu_threads = args["cpu-threads"].as<int>();
+    if (cpu_threads < 0) throw sfvo::InputError("--cpu-threads: expected 0 or more, got " + std::to_string(cpu_threads));
+    // With the network on the GPU the host's tensors are small (decoded frames, the correspondences
+    // for health and covariance) and a read-ahead thread runs beside the loop: a team of threads per
+    // operator costs more than it computes. On the 16-core GPU machine one thread took a frame from
+    // 55.8 to 21.0 ms (loading 32.9 to 9.5 ms, health 12.0 to 0.8 ms; docs/benchmarks.md).
+    if (cpu_threads > 0) {
+      torch::set_num_threads(cpu_threads);
+    } else if (device == "cuda") {
+      torch::set_num_threads(1);
+    }
     std::optional<sfvo::pipeline::SfvoModelFile> model;
     if (mode == "model") {
       model = sfvo::pipeline::load_sfvo_model(required(args, "model"), torch::Device(device));

@@ -24,4 +24,10 @@ bool keep_freed_memory_for_reuse() {
 #endif
 }
 
+void return_free_heap_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 }  // namespace sfvo

@@ -19,4 +19,11 @@ namespace sfvo {
 /// not glibc or it refuses the settings.
 bool keep_freed_memory_for_reuse();
 
+/// Hands the heap's free pages back to the kernel now, wherever they lie (glibc's malloc_trim; a
+/// no-op elsewhere). For a program that keeps freed memory and then builds long-lived objects
+/// among its tensors: a TorchScript trace's graph nodes pinned the freed blocks of each traced pass
+/// (an export at 320x448 grew by 2 GB a method, 8.5 GB in all; 480x640 ran out of 23 GB), so the
+/// exporter calls this after each method.
+void return_free_heap_memory();
+
 }  // namespace sfvo

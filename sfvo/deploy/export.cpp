@@ -13,6 +13,7 @@
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/core/exported_names.h"
+#include "sfvo/core/heap_reuse.h"
 #include "sfvo/core/torch_compat.h"
 #include "sfvo/core/zip_checksums.h"
 #include "sfvo/model/unimatch/attention.h"
@@ -73,6 +74,9 @@ void add_traced_method(torch::jit::Module& module, const std::string& name, torc
                    .first;
   const auto qualified = c10::QualifiedName(*module.type()->name(), name);
   module.type()->addMethod(module._ivalue()->compilation_unit()->create_function(qualified, state->graph));
+  // The graph's nodes were allocated among the pass's tensors and would keep their freed blocks
+  // from being reused by the next method's pass (sfvo/core/heap_reuse.h).
+  return_free_heap_memory();
 }
 
 // Replaces each fp32 tensor attribute by its fp16 rounding and puts a cast back to fp32 after every

@@ -339,6 +339,10 @@ TEST_CASE("on CUDA the exported model solved by the fused kernel gives the netwo
   torch::NoGradGuard no_grad;
   const auto stereo_t = network->stereo(in.left_t, in.right_t), stereo_t1 = network->stereo(in.left_t1, in.right_t1);
   const auto fields = network->pair(in, stereo_t, stereo_t1);  // the fused kernel (auto on CUDA)
+  // Without the kept flow features the runtime takes pair_problem, whose flow is the traced pair's:
+  // the fused solve against the traced one on the same correspondences.
+  const auto same_flow = network->pair(in, {stereo_t.disparity, stereo_t.features, torch::Tensor()},
+                                       {stereo_t1.disparity, stereo_t1.features, torch::Tensor()});
   const auto traced = module.get_method("pair")({in.left_t, in.left_t1, stereo_t.disparity, stereo_t.features,
                                                  stereo_t1.disparity, stereo_t1.features, in.intrinsics, in.baseline_m,
                                                  in.R_init, in.t_init})
@@ -358,7 +362,10 @@ TEST_CASE("on CUDA the exported model solved by the fused kernel gives the netwo
   WARN("export - network on CUDA, relative: disparity " << disparity << ", flow " << flow << ", translation weights "
                                                         << weights);
   CHECK(disparity <= 1e-3);
-  CHECK(flow <= 1e-3);
+  // The runtime's flow comes from frame_pair_problem: the flow backbone ran on one image per call
+  // (`frame`), the eager network's on both images at once, and under TF32 cuDNN rounds the two
+  // batch sizes differently: 4.2e-3 on an H200 (session 25), against 8.2e-4 with both on two.
+  CHECK(flow <= 1e-2);
   CHECK(weights <= 1e-3);
   // The eager network's instance norms are the fused CUDA kernel, the trace's LibTorch's (a trace
   // records tensor operations only); under cuDNN's TF32 convolutions their rounding grows. On an
@@ -369,8 +376,8 @@ TEST_CASE("on CUDA the exported model solved by the fused kernel gives the netwo
   // the traced solve (below): the eager and traced graphs run different CUDA kernels, and this
   // random network's translation solve magnifies their rounding.
   CHECK(relative_error(fields.t_next_cur, expected.pose.t_next_cur) <= 1e-2);
-  CHECK(relative_error(fields.t_next_cur, traced[1].toTensor()) <= 1e-4);
-  CHECK(relative_error(fields.R_next_cur, traced[0].toTensor()) <= 1e-4);
+  CHECK(relative_error(same_flow.t_next_cur, traced[1].toTensor()) <= 1e-4);
+  CHECK(relative_error(same_flow.R_next_cur, traced[0].toTensor()) <= 1e-4);
 }
 
 TEST_CASE("an export with fp16 weights is half the size and computes what the rounded weights give",
@@ -556,10 +563,10 @@ TEST_CASE("on CUDA a bf16 export computes in bf16 and returns float32 fields nea
   };
   const auto [mixed_state, mixed_fields] = run(mixed);
   const auto [plain_state, plain_fields] = run(plain);
-  // Autocast traced in: the kept features are bf16 without autocast at run time.
-  CHECK(mixed_state.features.scalar_type() == torch::kBFloat16);
+  // Autocast traced in: the flow backbone's features (a convolution's output) are bf16 without
+  // autocast at run time (the stereo transformer's end in a layer norm: float32 either way).
   CHECK(mixed_state.flow_features.scalar_type() == torch::kBFloat16);
-  CHECK(plain_state.features.scalar_type() == torch::kFloat32);
+  CHECK(plain_state.flow_features.scalar_type() == torch::kFloat32);
   for (const auto* t : {&mixed_fields.disparity_t, &mixed_fields.flow_forward, &mixed_fields.rotation_forward,
                         &mixed_fields.translation_backward, &mixed_fields.R_next_cur, &mixed_fields.t_next_cur}) {
     CHECK(t->scalar_type() == torch::kFloat32);

@@ -17,7 +17,7 @@ class ArithmeticNetwork final : public sfvo::pipeline::CorrespondenceNetwork {
  public:
   StereoState stereo(const torch::Tensor& left, const torch::Tensor& right) override {
     const auto features = torch::avg_pool2d(left - 0.5 * right, 8);  // [1, 3, h, w]
-    return {features.mean(1, true).abs() + 1.0, features};
+    return {features.mean(1, true).abs() + 1.0, features, torch::Tensor()};
   }
   NetworkFields pair(const NetworkInputs& in, const StereoState& t, const StereoState& t1) override {
     NetworkFields f;

@@ -21,7 +21,7 @@ class RecordingNetwork : public CorrespondenceNetwork {
     stereo_lefts.push_back(left);
     stereo_rights.push_back(right);
     const int64_t h = left.size(2) / 8, w = left.size(3) / 8;
-    return {torch::full({1, 1, h, w}, 4.0), torch::zeros({1, 8, h, w})};
+    return {torch::full({1, 1, h, w}, 4.0), torch::zeros({1, 8, h, w}), torch::Tensor()};
   }
 
   NetworkFields pair(const NetworkInputs& in, const StereoState& t, const StereoState& t1) override {

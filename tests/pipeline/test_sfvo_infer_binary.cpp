@@ -159,6 +159,29 @@ TEST_CASE("sfvo_infer --min-weight-mass decides which frames keep the previous m
   CHECK_THAT(negative.output, Catch::Contains("min_weight_mass"));
 }
 
+TEST_CASE("sfvo_infer --cpu-threads runs with the threads asked for and refuses a negative count", "[pipeline][infer]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const std::string out = test::make_temp_dir("sfvo_infer_threads");
+  const auto one = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
+                             "/one.txt --cpu-threads 1");
+  INFO(one.output);
+  REQUIRE(one.exit_code == 0);
+  const auto two = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
+                             "/two.txt --cpu-threads 2");
+  REQUIRE(two.exit_code == 0);
+  // The thread count changes how sums are split, not what the odometry computes.
+  const auto a = eval::read_trajectory(out + "/one.txt", eval::TrajectoryFormat::kKitti);
+  const auto b = eval::read_trajectory(out + "/two.txt", eval::TrajectoryFormat::kKitti);
+  REQUIRE(a.size() == 6);
+  REQUIRE(b.size() == 6);
+  CHECK((a.position(5) - b.position(5)).norm() < 1e-6);
+  CHECK((a.position(5) - a.position(0)).norm() > 1e-3);
+  const auto negative = run_infer("--correspondence gt --root " + data.root + " --sequence 00 --out " + out +
+                                  "/n.txt --cpu-threads -1");
+  CHECK(negative.exit_code == 2);
+  CHECK_THAT(negative.output, Catch::Contains("--cpu-threads"));
+}
+
 TEST_CASE("sfvo_infer warns before the run when left and right look swapped", "[pipeline][infer]") {
   const std::string root = copy_of_tiny_sequence();
   const std::string sequence = root + "/sequences/00/";
