@@ -22,14 +22,13 @@ model=.device-data/model_480x640_cuda.pt
 weights=(--checkpoint "$source")
 [[ "$source" == *.json ]] && weights=(--untrained "$source")
 "$build/tools/sfvo_export" "${weights[@]}" --out "$model" --height 480 --width 640 --device cuda
-# graph_omp1: the graph run with one intra-op CPU thread, to see whether the host's per-frame work
-# (decoding, the correspondences for health and covariance, the residual) pays for its 16.
-for mode in plain graph graph_omp1; do
+# graph_all_cores: the graph run with LibTorch's CPU operators on every core, as sfvo_infer ran
+# before --cpu-threads (its default on CUDA is one thread).
+for mode in plain graph graph_all_cores; do
   flags=()
   [ "$mode" != plain ] && flags=(--cuda-graph)
-  threads=()
-  [ "$mode" = graph_omp1 ] && threads=(env OMP_NUM_THREADS=1)
-  "${threads[@]}" "$build/infer/sfvo_infer" --model "$model" --device cuda --root "$data" --sequence 00 --no-progress \
+  [ "$mode" = graph_all_cores ] && flags+=(--cpu-threads "$(nproc)")
+  "$build/infer/sfvo_infer" --model "$model" --device cuda --root "$data" --sequence 00 --no-progress \
     --out ".device-data/trajectory_$mode.txt" --timing ".device-data/timing_$mode.csv" "${flags[@]}"
 done
 python3 - <<'PY'
@@ -39,7 +38,7 @@ def rows(path):
 a, b = rows(".device-data/trajectory_plain.txt"), rows(".device-data/trajectory_graph.txt")
 diff = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
 print(f"trajectories: {len(a)} and {len(b)} poses, max |plain - graph| over all entries {diff:.3e} m")
-for mode in ("plain", "graph", "graph_omp1"):
+for mode in ("plain", "graph", "graph_all_cores"):
     with open(f".device-data/timing_{mode}.csv") as f:
         records = list(csv.DictReader(f))[3:]
     stages = [k for k in records[0] if k not in ("frame", "total_s")]
