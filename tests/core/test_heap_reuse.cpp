@@ -1,5 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -39,4 +42,34 @@ TEST_CASE("SFVO_RETURN_FREED_MEMORY=1 leaves the heap's settings alone", "[core]
   const bool changed = sfvo::keep_freed_memory_for_reuse();
   unsetenv("SFVO_RETURN_FREED_MEMORY");
   CHECK_FALSE(changed);
+}
+
+TEST_CASE("return_free_heap_memory hands a kept block's pages back to the kernel", "[core]") {
+#if defined(SFVO_HAS_MALLINFO2)
+  REQUIRE(sfvo::keep_freed_memory_for_reuse());
+  // A small block allocated after the big one keeps the heap's top from shrinking at the free, as
+  // a trace's graph nodes did between a pass's tensors: only a trim of free pages wherever they lie
+  // gives the memory back.
+  constexpr std::size_t kBytes = std::size_t{192} << 20;
+  auto resident_bytes = [] {
+    long pages = 0, resident = 0;
+    FILE* statm = std::fopen("/proc/self/statm", "r");
+    REQUIRE(statm != nullptr);
+    REQUIRE(std::fscanf(statm, "%ld %ld", &pages, &resident) == 2);
+    std::fclose(statm);
+    return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  };
+  void* block = std::malloc(kBytes);
+  REQUIRE(block != nullptr);
+  std::memset(block, 1, kBytes);
+  void* pin = std::malloc(64);
+  REQUIRE(pin != nullptr);
+  std::free(block);
+  const double kept = resident_bytes();
+  sfvo::return_free_heap_memory();
+  const double trimmed = resident_bytes();
+  INFO("resident before and after the trim: " << kept / (1 << 20) << " and " << trimmed / (1 << 20) << " MiB");
+  CHECK(kept - trimmed > 0.9 * static_cast<double>(kBytes));
+  std::free(pin);
+#endif
 }

@@ -61,12 +61,14 @@ Case scene_case(int64_t seed) {
 }
 
 std::string export_to_file(sfvo::model::SfvoNetwork& net, const std::string& name, bool half_weights = false,
-                           sfvo::deploy::ExportPrecision precision = sfvo::deploy::ExportPrecision::kFloat32) {
+                           sfvo::deploy::ExportPrecision precision = sfvo::deploy::ExportPrecision::kFloat32,
+                           bool norm_kernels = false) {
   sfvo::deploy::ExportOptions options;
   options.height = kH;
   options.width = kW;
   options.half_weights = half_weights;
   options.precision = precision;
+  options.norm_kernels = norm_kernels;
   options.config_json = "{\"note\": \"test\"}";
   auto module = sfvo::deploy::export_network(net, options);
   const std::string path = sfvo::test::make_temp_dir("sfvo_export") + "/" + name;
@@ -594,24 +596,14 @@ int count_kind(const torch::jit::Module& module, const char* method, const char*
   return n;
 }
 
-std::string export_with_norm_kernels(sfvo::model::SfvoNetwork& net, const std::string& name) {
-  sfvo::deploy::ExportOptions options;
-  options.height = kH;
-  options.width = kW;
-  options.norm_kernels = true;
-  options.config_json = "{}";
-  auto module = sfvo::deploy::export_network(net, options);
-  const std::string path = sfvo::test::make_temp_dir("sfvo_export") + "/" + name;
-  sfvo::deploy::save_module(module, path);
-  return path;
-}
-
 }  // namespace
 
 TEST_CASE("an export with the norm kernels calls the sfvo:: operators and computes the plain export's result",
           "[deploy][export]") {
   auto net = perturbed_network(sfvo::PnpMode::kDecoupled);
-  const auto kernels = sfvo::pipeline::load_sfvo_model(export_with_norm_kernels(net, "norm_kernels.pt"), torch::kCPU);
+  const auto kernels = sfvo::pipeline::load_sfvo_model(
+      export_to_file(net, "norm_kernels.pt", false, sfvo::deploy::ExportPrecision::kFloat32, /*norm_kernels=*/true),
+      torch::kCPU);
   const auto plain = sfvo::pipeline::load_sfvo_model(export_to_file(net, "plain.pt"), torch::kCPU);
   CHECK(kernels.norm_kernels == "sfvo");
   CHECK(plain.norm_kernels == "libtorch");
@@ -655,18 +647,8 @@ TEST_CASE("on CUDA an export with the norm kernels gives the plain export's fiel
     return network->pair(in, network->stereo(in.left_t, in.right_t), network->stereo(in.left_t1, in.right_t1));
   };
   for (const auto precision : {sfvo::deploy::ExportPrecision::kFloat32, sfvo::deploy::ExportPrecision::kFloat16}) {
-    sfvo::deploy::ExportOptions options;
-    options.height = kH;
-    options.width = kW;
-    options.precision = precision;
-    options.config_json = "{}";
-    const std::string dir = sfvo::test::make_temp_dir("sfvo_export_cuda");
-    auto plain_module = sfvo::deploy::export_network(net, options);
-    sfvo::deploy::save_module(plain_module, dir + "/plain.pt");
-    options.norm_kernels = true;
-    auto kernel_module = sfvo::deploy::export_network(net, options);
-    sfvo::deploy::save_module(kernel_module, dir + "/kernels.pt");
-    const auto a = run(dir + "/kernels.pt"), b = run(dir + "/plain.pt");
+    const auto a = run(export_to_file(net, "kernels.pt", false, precision, /*norm_kernels=*/true));
+    const auto b = run(export_to_file(net, "plain.pt", false, precision));
     const double disparity = relative_error(a.disparity_t1, b.disparity_t1);
     const double flow = relative_error(a.flow_forward, b.flow_forward);
     const double weights = relative_error(a.translation_forward, b.translation_forward);
