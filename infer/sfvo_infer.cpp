@@ -11,6 +11,7 @@
 
 #include "sfvo/core/cli_main.h"
 #include "sfvo/core/cuda_math.h"
+#include "sfvo/core/cuda_memory.h"
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/dataset/sequence_check.h"
@@ -140,6 +141,12 @@ int main(int argc, char** argv) {
     const auto summary = sfvo::pipeline::run_sequence(*sequence, odometry, run);
     std::printf("sfvo_infer: %s: %s -> %s\n", sequence->name().c_str(), sfvo::pipeline::to_string(summary).c_str(),
                 run.trajectory_path.c_str());
+    if (device == "cuda") {
+      // The whole run's peaks (model, graphs and their captures included): what the card must have.
+      const auto peaks = sfvo::cuda_memory_peaks(source.device);
+      std::printf("sfvo_infer: peak GPU memory %.1f MiB in tensors, %.1f MiB reserved by LibTorch\n", peaks.allocated_mib,
+                  peaks.reserved_mib);
+    }
     if (summary.frames > 1 && summary.healthy_frames == 0) {
       std::fprintf(stderr,
                    "sfvo_infer: warning: no frame pair gave a usable motion, so every pose is the first one; "

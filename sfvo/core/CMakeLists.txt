@@ -3,6 +3,7 @@ sfvo_add_library(sfvo_core
     atomic_file.cpp
     cuda_graph.cpp
     cuda_math.cpp
+    cuda_memory.cpp
     environment.cpp
     error.cpp
     finite_check.cpp
@@ -11,6 +12,9 @@ sfvo_add_library(sfvo_core
     timer.cpp
     zip_checksums.cpp)
 add_library(sfvo::core ALIAS sfvo_core)
+if(SFVO_TORCH_HAS_CUDA)
+  target_compile_definitions(sfvo_core PRIVATE SFVO_CUDA_MEMORY_STATS)
+endif()
 # CUDA graph capture (sfvo/core/cuda_graph.h) where LibTorch has CUDA; OFF builds it as unavailable
 # (the GPU scripts' fallback build, should a new LibTorch change the capture API).
 option(SFVO_ENABLE_CUDA_GRAPHS "Capture CUDA graphs where LibTorch has CUDA" ON)

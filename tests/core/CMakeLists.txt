@@ -5,6 +5,7 @@ sfvo_add_test(test_core
     test_heap_reuse.cpp
     test_exported_names.cpp
     test_cuda_graph.cpp
+    test_cuda_memory.cpp
     test_zip_checksums.cpp
     test_median.cpp
     test_finite_check.cpp

@@ -1,10 +1,7 @@
 #include <cstdio>
 #include <sstream>
 
-#ifdef SFVO_BENCH_CUDA_STATS
-#include <c10/cuda/CUDACachingAllocator.h>
-#endif
-
+#include "sfvo/core/cuda_memory.h"
 #include "sfvo/core/error.h"
 #include "tools/bench/benchmarks.h"
 
@@ -40,42 +37,13 @@ std::vector<std::string> split(const std::string& text) {
   return items;
 }
 
-void reset_peak_memory(const torch::Device& device) {
-#ifdef SFVO_BENCH_CUDA_STATS
-  if (device.is_cuda()) {
-    // Cached blocks of earlier rows (a graph's pool among them) would count in this row's
-    // reservation; what live tensors and graphs hold stays.
-    c10::cuda::CUDACachingAllocator::emptyCache();
-    c10::cuda::CUDACachingAllocator::resetPeakStats(device.has_index() ? device.index() : 0);
-  }
-#else
-  (void)device;
-#endif
-}
+// Cached blocks of earlier rows (a graph's pool among them) would count in this row's reservation;
+// what live tensors and graphs hold stays.
+void reset_peak_memory(const torch::Device& device) { reset_cuda_memory_peaks(device); }
 
-double peak_memory_mib(const torch::Device& device) {
-#ifdef SFVO_BENCH_CUDA_STATS
-  if (device.is_cuda()) {
-    const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
-    return static_cast<double>(stats.allocated_bytes[0].peak) / (1 << 20);  // 0: StatType::AGGREGATE
-  }
-#else
-  (void)device;
-#endif
-  return -1.0;
-}
+double peak_memory_mib(const torch::Device& device) { return cuda_memory_peaks(device).allocated_mib; }
 
-double peak_reserved_mib(const torch::Device& device) {
-#ifdef SFVO_BENCH_CUDA_STATS
-  if (device.is_cuda()) {
-    const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
-    return static_cast<double>(stats.reserved_bytes[0].peak) / (1 << 20);
-  }
-#else
-  (void)device;
-#endif
-  return -1.0;
-}
+double peak_reserved_mib(const torch::Device& device) { return cuda_memory_peaks(device).reserved_mib; }
 
 torch::Tensor random_texture(int64_t batch, const Size& size, const torch::Device& device) {
   namespace F = torch::nn::functional;
