@@ -100,3 +100,36 @@ TEST_CASE("the shipped model computes what its network computes, and exports aga
     CHECK(sfvo::test::relative_error(got[1].toTensor(), expected.features) < 1e-4);
   }
 }
+
+TEST_CASE("an export made before `frame` existed still runs through the odometry's network", "[deploy][shipped]") {
+  // The shipped file predates `frame` and `frame_pair_problem`: the runtime keeps to `stereo` and
+  // `pair_problem` for it, and the flow backbone runs in the pair as it did.
+  const auto shipped = sfvo::pipeline::load_sfvo_model(shipped_model_path(), torch::kCPU);
+  REQUIRE_FALSE(shipped.module.find_method("frame").has_value());
+  auto module = shipped.module;
+  auto network = sfvo::pipeline::torchscript_network(shipped);
+  torch::manual_seed(78);
+  const auto left_t = torch::rand({1, 3, shipped.input_height, shipped.input_width}) * 255.0;
+  const auto right_t = torch::roll(left_t, {-3}, {3});
+  const auto left_t1 = torch::roll(left_t, {2}, {3}), right_t1 = torch::roll(left_t1, {-3}, {3});
+  const double f = static_cast<double>(shipped.input_width);
+  sfvo::pipeline::NetworkInputs in;
+  in.left_t = left_t;
+  in.right_t = right_t;
+  in.left_t1 = left_t1;
+  in.right_t1 = right_t1;
+  in.intrinsics = torch::tensor({f, f, f / 2, shipped.input_height / 2.0}).view({1, 4});
+  in.baseline_m = torch::full({1}, 0.5);
+  in.R_init = torch::eye(3).unsqueeze(0);
+  in.t_init = torch::zeros({1, 3});
+  torch::NoGradGuard no_grad;
+  const auto t = network->stereo(left_t, right_t), t1 = network->stereo(left_t1, right_t1);
+  CHECK_FALSE(t.flow_features.defined());
+  const auto fields = network->pair(in, t, t1);
+  const auto traced = module.get_method("pair")({left_t, left_t1, t.disparity, t.features, t1.disparity, t1.features,
+                                                 in.intrinsics, in.baseline_m, in.R_init, in.t_init})
+                          .toTupleRef()
+                          .elements();
+  CHECK(sfvo::test::relative_error(fields.flow_forward, traced[5].toTensor()) < 1e-6);
+  CHECK(sfvo::test::relative_error(fields.t_next_cur, traced[1].toTensor()) < 1e-5);
+}
