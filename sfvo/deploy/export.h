@@ -67,16 +67,16 @@ struct ExportOptions {
 /// the flow model's CNN features of the left image, and frame_pair_problem(left_t, left_t1,
 /// disparity_t, features_t, flow_features_t, disparity_t1, features_t1, flow_features_t1,
 /// intrinsics, baseline_m) -> pair_problem's tuple: a runner that calls `frame` once per frame
-/// runs the flow backbone on one image per pair instead of two (the same result).
+/// runs the flow backbone on one image per pair instead of two (the same result up to rounding).
 /// Attributes: sfvo_format_version, input_height, input_width, size_divisor, solver_mode
 /// ("decoupled" | "coupled"), solver_iterations, solver_min_correspondences,
 /// solver_relative_damping, solver_rank_tolerance, solver_condition_tolerance, solver_wahba,
 /// min_disparity, sfvo_config, device ("cpu" |
 /// "cuda": the trace fixes the device of the tensors it creates, so export where it will run),
 /// weights_dtype ("float32" | "float16"), precision (to_string(ExportPrecision)), norm_kernels
-/// ("libtorch" | "sfvo": ExportOptions::norm_kernels). With half_weights every method reads each weight through
-/// a cast to fp32, so any TorchScript loader runs the file as it is; load_sfvo_model casts the
-/// weights back once, which makes those casts free.
+/// ("libtorch" | "sfvo": ExportOptions::norm_kernels). With half_weights every method reads each
+/// weight through a cast to fp32, so any TorchScript loader runs the file as it is;
+/// load_sfvo_model casts the weights back once, which makes those casts free.
 /// The network is put in eval() mode and is left in it.
 torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptions& options);
 
