@@ -55,6 +55,14 @@ std::string to_string(ExportPrecision precision) {
 
 namespace {
 
+// compute() under CUDA autocast to `dtype` (kFloat: without autocast).
+template <class Compute>
+auto under_autocast(at::ScalarType dtype, const Compute& compute) {
+  std::optional<compat::CudaAutocastGuard> mixed;
+  if (dtype != at::kFloat) mixed.emplace(dtype);
+  return compute();
+}
+
 // Traces `fn` on `inputs` with the module as `self` (its attributes become the graph's parameter
 // reads) and adds the graph as method `name`.
 // Under `autocast` (kFloat: none) the trace records autocast's casts; one autocast scope per method,
@@ -63,11 +71,7 @@ void add_traced_method(torch::jit::Module& module, const std::string& name, torc
                        const std::vector<std::string>& argument_names,
                        const std::function<torch::jit::Stack(torch::jit::Stack)>& fn,
                        at::ScalarType autocast = at::kFloat) {
-  auto traced = [&](torch::jit::Stack s) {
-    std::optional<compat::CudaAutocastGuard> mixed;
-    if (autocast != at::kFloat) mixed.emplace(autocast);
-    return fn(std::move(s));
-  };
+  auto traced = [&](torch::jit::Stack s) { return under_autocast(autocast, [&] { return fn(std::move(s)); }); };
   auto state = torch::jit::tracer::trace(
                    std::move(inputs), traced, [](const torch::autograd::Variable&) { return std::string(); },
                    /*strict=*/false, /*force_outplace=*/false, &module, argument_names)
@@ -173,11 +177,7 @@ torch::jit::Module export_network(model::SfvoNetwork& network, const ExportOptio
   };
   // The example inputs of the methods that take another method's outputs, in the dtypes that
   // method returns.
-  auto as_traced = [&](const auto& compute) {
-    std::optional<compat::CudaAutocastGuard> under;
-    if (mixed) under.emplace(autocast);
-    return compute();
-  };
+  auto as_traced = [&](const auto& compute) { return under_autocast(autocast, compute); };
   // The methods' results that the runtime reads stay float32 whatever the precision (they are
   // already: the network casts its fields back; this makes it part of the format).
   auto tuple = [mixed](std::vector<c10::IValue> fields) {

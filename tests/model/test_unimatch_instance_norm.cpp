@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "sfvo/model/unimatch/instance_norm.h"
+#include "sfvo/model/unimatch/norm_operators.h"
 #include "tests/support.h"
 
 namespace {
@@ -43,7 +44,7 @@ TEST_CASE("instance norm leaves every plane with zero mean and unit variance, th
 TEST_CASE("instance norm on CUDA: the fused kernel matches LibTorch's in float32, float16 and bfloat16",
           "[model][unimatch][instance_norm][cuda]") {
   if (!sfvo::test::cuda_or_skip()) return;
-  REQUIRE(sfvo::unimatch::instance_norm_has_cuda_kernel());
+  REQUIRE(sfvo::unimatch::norm_kernels_built());
   const torch::NoGradGuard no_grad;
   torch::manual_seed(5);
   // The backbone's 1/2 level at 480x640 (vectorised loads), its 1/8 level, and an odd plane

@@ -43,8 +43,6 @@ void reset_peak_memory(const torch::Device& device) { reset_cuda_memory_peaks(de
 
 double peak_memory_mib(const torch::Device& device) { return cuda_memory_peaks(device).allocated_mib; }
 
-double peak_reserved_mib(const torch::Device& device) { return cuda_memory_peaks(device).reserved_mib; }
-
 torch::Tensor random_texture(int64_t batch, const Size& size, const torch::Device& device) {
   namespace F = torch::nn::functional;
   const auto noise = torch::rand({batch, 3, size.height / 4, size.width / 4});

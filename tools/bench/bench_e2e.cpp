@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "sfvo/core/cuda_memory.h"
 #include "sfvo/core/timer.h"
 #include "sfvo/solver/fused_pnp.h"
 #include "tools/bench/cuda_graph_step.h"
@@ -77,7 +78,8 @@ Measurement time_frames(const torch::Device& device, int warmup, int iters, Step
     step(k);
     if (k > warmup) times.push_back(watch.elapsed_s() * 1e3);
   }
-  return {median(times), peak_memory_mib(device), peak_reserved_mib(device), {}};
+  const auto peaks = cuda_memory_peaks(device);
+  return {median(times), peaks.allocated_mib, peaks.reserved_mib, {}};
 }
 
 // The odometry's loop over the C++ network: stereo of the new frame, then the pair with the kept
@@ -282,8 +284,8 @@ int run_e2e(int argc, char** argv) {
         export_options.precision = deploy::export_precision_from_string(precision);
         export_options.norm_kernels = args.count("export-norm-kernels") > 0;
         auto module = deploy::export_network(network, export_options);
-        // Through a file and the inference loader, as sfvo_infer runs it: `stereo` per frame, then
-        // `pair_problem` and the solve (the fused kernel on CUDA).
+        // Through a file and the inference loader, as sfvo_infer runs it: `frame` per frame, then
+        // `frame_pair_problem` and the solve (the fused kernel on CUDA).
         std::string directory = (std::filesystem::temp_directory_path() / "sfvo_bench_e2e_XXXXXX").string();
         if (mkdtemp(directory.data()) == nullptr) throw std::runtime_error("sfvo_bench e2e: cannot create " + directory);
         const std::string path = directory + "/model.pt";

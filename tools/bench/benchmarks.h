@@ -35,10 +35,6 @@ std::vector<std::string> split(const std::string& text);
 /// Peak GPU memory since the last reset, MiB (-1 on the CPU or without CUDA statistics).
 void reset_peak_memory(const torch::Device& device);
 double peak_memory_mib(const torch::Device& device);
-/// The caching allocator's peak reservation from the device since reset_peak_memory, which first
-/// returns the cached blocks no tensor holds (what the process holds, as nvidia-smi counts it,
-/// less the CUDA context); -1 off CUDA.
-double peak_reserved_mib(const torch::Device& device);
 /// A smooth random texture [B, 3, H, W] in [0, 255] on `device` (1/8 features can localise it).
 torch::Tensor random_texture(int64_t batch, const Size& size, const torch::Device& device);
 

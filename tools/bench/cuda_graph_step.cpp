@@ -1,6 +1,7 @@
 #include "tools/bench/cuda_graph_step.h"
 
 #include "sfvo/core/cuda_graph.h"
+#include "sfvo/core/cuda_memory.h"
 #include "sfvo/core/timer.h"
 #include "tools/bench/network_bench_support.h"
 
@@ -32,8 +33,9 @@ GraphTiming time_cuda_graph(const std::function<void()>& step, const std::functi
     if (k > warmup) times.push_back(watch.elapsed_s() * 1e3);
   }
   result.ms_per_frame = median(times);
-  result.peak_mib = peak_memory_mib(device);
-  result.reserved_mib = peak_reserved_mib(device);
+  const auto peaks = cuda_memory_peaks(device);
+  result.peak_mib = peaks.allocated_mib;
+  result.reserved_mib = peaks.reserved_mib;
   return result;
 }
 

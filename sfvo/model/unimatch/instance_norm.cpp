@@ -6,8 +6,6 @@
 
 namespace sfvo::unimatch {
 
-bool instance_norm_has_cuda_kernel() { return norm_kernels_built(); }
-
 bool instance_norm_uses_cuda_kernel(const torch::Tensor& x) {
   if (!instance_norm_kernel_takes(x)) return false;
   // The kernel has no backward, and a trace records operators only (an export holds the kernel

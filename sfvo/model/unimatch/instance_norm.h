@@ -13,9 +13,6 @@ namespace sfvo::unimatch {
 /// Everywhere else (the CPU, training, export) it is LibTorch's instance_norm.
 torch::Tensor instance_norm(const torch::Tensor& x, bool relu);
 
-/// Whether this build has the fused CUDA kernel (SFVO_CUDA_KERNELS and a CUDA LibTorch).
-bool instance_norm_has_cuda_kernel();
-
 /// Whether instance_norm(x, ...) takes the fused kernel.
 bool instance_norm_uses_cuda_kernel(const torch::Tensor& x);
 
