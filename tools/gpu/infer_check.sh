@@ -2,7 +2,7 @@
 # On the GPU machine, after tools/gpu/full_check.sh's build: sfvo_infer on CUDA as a user runs it,
 # over a sfvo_synth sequence rendered there at 480x640 (seed 9001, 40 frames), with a model
 # exported there for CUDA at that size; plainly, with --cuda-graph (one CPU thread, then every
-# core), and as an fp16 --norm-kernels export with --cuda-graph. Prints each run's summary
+# core), and as bf16 and fp16 --norm-kernels exports with --cuda-graph. Prints each run's summary
 # (frames/s, mean stage times, the process's peak GPU memory), the median stage times per frame
 # after the first three frames, and how far apart the plain and graph trajectories are.
 # Then, for a trained SOURCE, the accuracy cost of mixed precision as a user meets it: the model
@@ -23,19 +23,30 @@ model=.device-data/model_480x640_cuda.pt
 weights=(--checkpoint "$source")
 [[ "$source" == *.json ]] && weights=(--untrained "$source")
 "$build/tools/sfvo_export" "${weights[@]}" --out "$model" --height 480 --width 640 --device cuda
-# The fastest export for CUDA, for its time and its process's peak memory (sfvo_infer prints it).
-fast_model=.device-data/model_480x640_cuda_fp16.pt
-"$build/tools/sfvo_export" "${weights[@]}" --out "$fast_model" --height 480 --width 640 --device cuda \
-  --precision fp16 --norm-kernels
+# The mixed-precision exports for CUDA, for their time and their process's peak memory (sfvo_infer
+# prints it), one configuration per process.
+for precision in bf16 fp16; do
+  "$build/tools/sfvo_export" "${weights[@]}" --out ".device-data/model_480x640_cuda_$precision.pt" --height 480 \
+    --width 640 --device cuda --precision "$precision" --norm-kernels
+done
 # graph_all_cores: the graph run with LibTorch's CPU operators on every core, as sfvo_infer ran
-# before --cpu-threads (its default on CUDA is one thread).
-for mode in plain graph graph_all_cores graph_fp16; do
+# before --cpu-threads (its default on CUDA is one thread). graph_fp16_wscap: the fp16 run with
+# cuDNN's convolution workspace capped at 1 MiB (PyTorch's CUDNN_CONV_WSCAP_DBG), to see how much of
+# fp16's peak above bf16's is convolution workspace.
+modes=(plain graph graph_all_cores graph_bf16 graph_fp16 graph_fp16_wscap)
+for mode in "${modes[@]}"; do
   flags=()
   [ "$mode" != plain ] && flags=(--cuda-graph)
   [ "$mode" = graph_all_cores ] && flags+=(--cpu-threads "$(nproc)")
   file=$model
-  [ "$mode" = graph_fp16 ] && file=$fast_model
-  "$build/infer/sfvo_infer" --model "$file" --device cuda --root "$data" --sequence 00 --no-progress \
+  case $mode in
+    graph_bf16) file=.device-data/model_480x640_cuda_bf16.pt ;;
+    graph_fp16*) file=.device-data/model_480x640_cuda_fp16.pt ;;
+  esac
+  cap=()
+  [ "$mode" = graph_fp16_wscap ] && cap=(env CUDNN_CONV_WSCAP_DBG=1)
+  echo "== sfvo_infer $mode"
+  "${cap[@]}" "$build/infer/sfvo_infer" --model "$file" --device cuda --root "$data" --sequence 00 --no-progress \
     --out ".device-data/trajectory_$mode.txt" --timing ".device-data/timing_$mode.csv" "${flags[@]}"
 done
 python3 - <<'PY'
@@ -45,7 +56,7 @@ def rows(path):
 a, b = rows(".device-data/trajectory_plain.txt"), rows(".device-data/trajectory_graph.txt")
 diff = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
 print(f"trajectories: {len(a)} and {len(b)} poses, max |plain - graph| over all entries {diff:.3e} m")
-for mode in ("plain", "graph", "graph_all_cores", "graph_fp16"):
+for mode in ("plain", "graph", "graph_all_cores", "graph_bf16", "graph_fp16", "graph_fp16_wscap"):
     with open(f".device-data/timing_{mode}.csv") as f:
         records = list(csv.DictReader(f))[3:]
     stages = [k for k in records[0] if k not in ("frame", "total_s")]
