@@ -1,6 +1,10 @@
 #include "sfvo/core/environment.h"
 
+#include <cerrno>
 #include <cstdlib>
+#include <string>
+
+#include "sfvo/core/error.h"
 
 namespace sfvo {
 
@@ -9,12 +13,18 @@ bool environment_flag(const char* name) {
   return value != nullptr && value[0] != '\0' && !(value[0] == '0' && value[1] == '\0');
 }
 
-int environment_positive_int(const char* name, int fallback) {
-  const char* value = std::getenv(name);
-  if (value == nullptr) return fallback;
+std::optional<long> environment_integer(const char* name, long min, long max) {
+  const char* text = std::getenv(name);
+  if (text == nullptr || *text == '\0') return std::nullopt;
+  errno = 0;
   char* end = nullptr;
-  const long parsed = std::strtol(value, &end, 10);
-  return end != value && *end == '\0' && parsed > 0 && parsed < 1000000 ? static_cast<int>(parsed) : fallback;
+  const long value = std::strtol(text, &end, 10);
+  if (errno != 0 || end == text || *end != '\0' || value < min || value > max) {
+    throw_input_error(std::string("environment variable ") + name, 0,
+                      "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]",
+                      "\"" + std::string(text) + "\"");
+  }
+  return value;
 }
 
 }  // namespace sfvo

@@ -111,8 +111,8 @@ bool fused_solver_has_cuda_kernel() {
 int fused_solver_cuda_blocks(int64_t correspondences) {
 #ifdef SFVO_WITH_CUDA_KERNELS
   // A fixed count lets a benchmark compare the layouts in one run.
-  static const int requested = environment_positive_int("SFVO_FUSED_PNP_BLOCKS", 0);
-  return requested > 0 ? std::min(requested, 32) : fused::blocks_per_problem(correspondences);
+  static const auto requested = environment_integer("SFVO_FUSED_PNP_BLOCKS", 1, 32);
+  return requested ? static_cast<int>(*requested) : fused::blocks_per_problem(correspondences);
 #else
   (void)correspondences;
   return 1;

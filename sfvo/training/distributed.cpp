@@ -18,31 +18,16 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
 #endif
 
-#include <cerrno>
 #include <cstdlib>
 #include <limits>
 #include <optional>
 #include <stdexcept>
 
+#include "sfvo/core/environment.h"
 #include "sfvo/core/error.h"
 
 namespace sfvo::training {
 namespace {
-
-// Reads an integer environment variable; nullopt when unset.
-std::optional<long> env_integer(const char* name, long min, long max) {
-  const char* text = std::getenv(name);
-  if (text == nullptr || *text == '\0') return std::nullopt;
-  errno = 0;
-  char* end = nullptr;
-  const long value = std::strtol(text, &end, 10);
-  if (errno != 0 || end == text || *end != '\0' || value < min || value > max) {
-    throw_input_error(std::string("environment variable ") + name, 0,
-                      "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]",
-                      "\"" + std::string(text) + "\"");
-  }
-  return value;
-}
 
 // Groups tensors into runs of one dtype and device of about `bucket_bytes`, in order.
 std::vector<std::vector<torch::Tensor>> make_buckets(const std::vector<torch::Tensor>& tensors, int64_t bucket_bytes) {
@@ -88,17 +73,17 @@ bool Distributed::has_gloo() {
 
 DistributedEnv DistributedEnv::from_environment() {
   DistributedEnv env;
-  const auto world = env_integer("WORLD_SIZE", 1, 65536);
+  const auto world = environment_integer("WORLD_SIZE", 1, 65536);
   if (!world || *world == 1) return env;
   env.world_size = static_cast<int>(*world);
-  const auto rank = env_integer("RANK", 0, env.world_size - 1);
+  const auto rank = environment_integer("RANK", 0, env.world_size - 1);
   if (!rank) throw_input_error("environment variable RANK", "expected the rank in [0, WORLD_SIZE), got none");
   env.rank = static_cast<int>(*rank);
-  env.local_rank = static_cast<int>(env_integer("LOCAL_RANK", 0, 65535).value_or(env.rank));
+  env.local_rank = static_cast<int>(environment_integer("LOCAL_RANK", 0, 65535).value_or(env.rank));
   const char* addr = std::getenv("MASTER_ADDR");
   if (addr == nullptr || *addr == '\0') throw_input_error("environment variable MASTER_ADDR", "expected rank 0's host, got none");
   env.master_addr = addr;
-  const auto port = env_integer("MASTER_PORT", 1, 65535);
+  const auto port = environment_integer("MASTER_PORT", 1, 65535);
   if (!port) throw_input_error("environment variable MASTER_PORT", "expected rank 0's TCP port, got none");
   env.master_port = static_cast<int>(*port);
   return env;

@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
+#include <string>
+#include <utility>
 
 #include "sfvo/core/environment.h"
 
@@ -35,14 +37,22 @@ TEST_CASE("an environment flag is on for any value but empty and 0", "[core][env
   }
 }
 
-TEST_CASE("an environment count takes positive integers only, else the fallback", "[core][environment]") {
+TEST_CASE("an environment integer is unset, in range, or an error that names it", "[core][environment]") {
   unsetenv(kName);
-  CHECK(sfvo::environment_positive_int(kName, 7) == 7);
-  for (const char* bad : {"", "0", "-3", "4x", "x4", "2.5", "99999999999"}) {
+  CHECK_FALSE(sfvo::environment_integer(kName, 1, 32).has_value());
+  {
+    const ScopedVariable set(kName, "");
+    CHECK_FALSE(sfvo::environment_integer(kName, 1, 32).has_value());
+  }
+  for (const char* bad : {"0", "-3", "33", "4x", "x4", "2.5", "99999999999999999999"}) {
     const ScopedVariable set(kName, bad);
     INFO("value '" << bad << "'");
-    CHECK(sfvo::environment_positive_int(kName, 7) == 7);
+    CHECK_THROWS_WITH(sfvo::environment_integer(kName, 1, 32),
+                      Catch::Contains(kName) && Catch::Contains("an integer in [1, 32]") &&
+                          Catch::Contains(std::string("\"") + bad + "\""));
   }
-  const ScopedVariable set(kName, "19");
-  CHECK(sfvo::environment_positive_int(kName, 7) == 19);
+  for (const auto& [text, value] : {std::pair<const char*, long>{"1", 1}, {"19", 19}, {"32", 32}, {"+7", 7}}) {
+    const ScopedVariable set(kName, text);
+    CHECK(sfvo::environment_integer(kName, 1, 32) == value);
+  }
 }
