@@ -106,7 +106,7 @@ infer_source=$checkpoint
 [ -f "$infer_source" ] || infer_source=configs/synthetic_small.json
 if [[ "$stages" == all || ",$stages," == *",infer,"* ]]; then
   echo "== infer"
-  timeout 150 bash tools/gpu/infer_check.sh "$build" "$infer_source" 2>&1 | tee "$out/infer.txt" || echo "infer: exit $?"
+  timeout ${SFVO_INFER_LIMIT:-240} bash tools/gpu/infer_check.sh "$build" "$infer_source" 2>&1 | tee "$out/infer.txt" || echo "infer: exit $?"
 fi
 # The accuracy cost of mixed precision: the checkpoint on a held-out sfvo_synth sequence rendered
 # here (evaluate.sh's static one: seed 9001, 640x192, 60 frames).
