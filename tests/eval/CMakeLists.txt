@@ -21,4 +21,6 @@ endif()
 if(EXISTS /usr/bin/python3)
   add_test(NAME results_table_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/results_table_cli.sh /usr/bin/python3
            ${PROJECT_SOURCE_DIR}/tools/results/results_table.py)
+  add_test(NAME train_log_medians_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_log_medians_cli.sh /usr/bin/python3
+           ${PROJECT_SOURCE_DIR}/tools/results/train_log_medians.py)
 endif()
