@@ -13,28 +13,16 @@
 # SFVO_BUILD_DIR picks another build (default build-gpu-full), so that the script runs here too.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-config=$1
-shift
-out=${OUT:-.device/out}
-build=${SFVO_BUILD_DIR:-build-gpu-full}
-mkdir -p "$out"
-if [ ! -x "$build/train/sfvo_train" ]; then
-  SFVO_FULL_TESTS=0 SFVO_STAGES=none bash tools/gpu/full_check.sh >"$out/build_stage.txt" 2>&1 || true
-  tail -3 "$out/build_stage.txt"
-fi
-start=$(date +%s)
-base_dir=$(SFVO_BUILD_DIR="$build" SFVO_TEXTURES=${SFVO_TEXTURES:-.device/shared/textures} \
-  bash tools/render_training_data.sh "$config" "$@")
-echo "rendered the training data in $(( $(date +%s) - start )) s"
-parent=$(dirname "$base_dir")
-prefix=$(basename "$base_dir")
+source tools/gpu/training_setup.sh "$@"
+parent=$(dirname "$data_output_dir")
+prefix=$(basename "$data_output_dir")
 prefix=${prefix%_*}
 pids=()
 for mode in decoupled coupled; do
   dir="$parent/${prefix}_$mode"
   mkdir -p "$dir"
   # SIGINT makes sfvo_train write its checkpoint and stop (exit 130).
-  timeout -s INT "${SFVO_TRAIN_SECONDS:-480}" "$build/train/sfvo_train" --config "$config" "$@" \
+  timeout -s INT "${SFVO_TRAIN_SECONDS:-480}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" \
     --set "solver.mode=$mode" --set "training.output_dir=$dir" >"$dir/train_stdout.txt" 2>&1 &
   pids+=($!)
 done

@@ -10,25 +10,15 @@
 # Arguments after the config go to sfvo_train (e.g. --set training.output_dir=...); SFVO_BUILD_DIR
 # picks another build (default build-gpu-full), so that the same script runs a long CPU run here.
 #
-# The data: tools/render_training_data.sh, textures from .device/shared/textures. The config's init
+# The data: tools/render_training_data.sh, textures from ${SFVO_TEXTURES:-.device/shared/textures}. The config's init
 # checkpoint, if any, must have been carried to the path the config names.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-config=$1
-shift
-out=${OUT:-.device/out}
-build=${SFVO_BUILD_DIR:-build-gpu-full}
-mkdir -p "$out"
-if [ ! -x "$build/train/sfvo_train" ]; then
-  SFVO_FULL_TESTS=0 SFVO_STAGES=none bash tools/gpu/full_check.sh >"$out/build_stage.txt" 2>&1 || true
-  tail -3 "$out/build_stage.txt"
-fi
-start=$(date +%s)
-output_dir=$(SFVO_BUILD_DIR="$build" SFVO_TEXTURES=.device/shared/textures bash tools/render_training_data.sh "$config" "$@")
-echo "rendered the training data in $(( $(date +%s) - start )) s"
+source tools/gpu/training_setup.sh "$@"
+output_dir=$data_output_dir
 # SIGINT makes sfvo_train write its checkpoint and stop (exit 130).
 status=0
-timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "$@" >"$out/train_stdout.txt" 2>&1 || status=$?
+timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" >"$out/train_stdout.txt" 2>&1 || status=$?
 echo "sfvo_train exit $status after $(( $(date +%s) - start )) s"
 tail -5 "$out/train_stdout.txt"
 # At most 8 files come back from a call: the log, config, plot, stdout and checksum go in one tar,
