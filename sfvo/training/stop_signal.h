@@ -10,7 +10,8 @@ void clear_stop_request();
 
 /// Installs SIGINT/SIGTERM handlers that only set the stop flag (the loop checks it after each
 /// step), restoring the previous handlers on destruction. A second signal while the flag is set
-/// takes the default action, so a stuck run still dies on the second Ctrl-C.
+/// takes the default action, so a stuck run still dies on the second Ctrl-C; one within a second
+/// of the first is taken for the same request (`timeout -s INT` sends its signal twice).
 class ScopedStopSignals {
  public:
   ScopedStopSignals();

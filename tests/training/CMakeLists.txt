@@ -3,6 +3,7 @@ sfvo_add_test(test_training
     test_checkpoint.cpp
     test_trainer.cpp
     test_training_log.cpp
+    test_stop_signal.cpp
     test_distributed.cpp
   DEPS sfvo::training sfvo::config sfvo::checkpoint)
 # One rank of the distributed test, started twice by it.

@@ -21,8 +21,9 @@ pids=()
 for mode in decoupled coupled; do
   dir="$parent/${prefix}_$mode"
   mkdir -p "$dir"
-  # SIGINT makes sfvo_train write its checkpoint and stop (exit 130).
-  timeout -s INT "${SFVO_TRAIN_SECONDS:-480}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" \
+  # SIGINT makes sfvo_train write its checkpoint and stop; --foreground sends it to sfvo_train alone,
+  # once; timeout then exits 124 (0: the run finished first).
+  timeout --foreground -s INT "${SFVO_TRAIN_SECONDS:-480}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" \
     --set "solver.mode=$mode" --set "training.output_dir=$dir" >"$dir/train_stdout.txt" 2>&1 &
   pids+=($!)
 done

@@ -16,9 +16,10 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 source tools/gpu/training_setup.sh "$@"
 output_dir=$data_output_dir
-# SIGINT makes sfvo_train write its checkpoint and stop (exit 130).
+# SIGINT makes sfvo_train write its checkpoint and stop; --foreground sends it to sfvo_train alone,
+# once; timeout then exits 124 (0: the run finished first).
 status=0
-timeout -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" >"$out/train_stdout.txt" 2>&1 || status=$?
+timeout --foreground -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" >"$out/train_stdout.txt" 2>&1 || status=$?
 echo "sfvo_train exit $status after $(( $(date +%s) - start )) s"
 tail -5 "$out/train_stdout.txt"
 # At most 8 files come back from a call: the log, config, plot, stdout and checksum go in one tar,
