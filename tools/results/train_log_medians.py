@@ -39,14 +39,18 @@ def read_records(path):
     return records
 
 
+TOP_LEVEL_TERMS = ("total", "lr", "grad_norm")
+
+
 def term_value(record, term):
-    value = record.get("terms", {}).get(term, record.get(term) if term in ("total", "lr", "grad_norm") else None)
+    value = record.get(term) if term in TOP_LEVEL_TERMS else record.get("terms", {}).get(term)
     return value if isinstance(value, (int, float)) and math.isfinite(value) else None
 
 
 def window_median(records, window, term):
     lo, hi = window
-    values = [v for r in records if lo <= r.get("step", -1) < hi for v in [term_value(r, term)] if v is not None]
+    in_window = (term_value(r, term) for r in records if lo <= r.get("step", -1) < hi)
+    values = [v for v in in_window if v is not None]
     return statistics.median(values) if values else None
 
 
