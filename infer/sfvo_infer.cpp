@@ -136,13 +136,28 @@ int main(int argc, char** argv) {
     }
     sfvo::pipeline::Odometry odometry(odometry_options, sfvo::pipeline::make_correspondence_source(mode, model, source));
 
+    // cuDNN's autotuner tries every algorithm of each convolution on the first pair, some with
+    // workspaces of gigabytes (4.8 GB in float32 at 480x640 on an H100), and the caching allocator
+    // would keep that reserved for the whole run: hand it back, and report the warm-up apart.
+    std::optional<sfvo::CudaMemoryPeaks> warm_up_peaks;
+    if (device == "cuda") {
+      run.after_first_pair = [&] {
+        warm_up_peaks = sfvo::cuda_memory_peaks(source.device);
+        sfvo::reset_cuda_memory_peaks(source.device);
+      };
+    }
     std::signal(SIGINT, request_stop);
     std::signal(SIGTERM, request_stop);
     const auto summary = sfvo::pipeline::run_sequence(*sequence, odometry, run);
     std::printf("sfvo_infer: %s: %s -> %s\n", sequence->name().c_str(), sfvo::pipeline::to_string(summary).c_str(),
                 run.trajectory_path.c_str());
-    if (device == "cuda") {
-      // The whole run's peaks (model, graphs and their captures included): what the card must have.
+    if (warm_up_peaks) {
+      const auto steady = sfvo::cuda_memory_peaks(source.device);
+      std::printf("sfvo_infer: peak GPU memory after the first frame pair %.1f MiB in tensors, %.1f MiB reserved by "
+                  "LibTorch; the first pair (model, CUDA graph captures, cuDNN's autotuning) %.1f MiB in tensors, "
+                  "%.1f MiB reserved, handed back after it\n",
+                  steady.allocated_mib, steady.reserved_mib, warm_up_peaks->allocated_mib, warm_up_peaks->reserved_mib);
+    } else if (device == "cuda") {  // no frame pair ran
       const auto peaks = sfvo::cuda_memory_peaks(source.device);
       std::printf("sfvo_infer: peak GPU memory %.1f MiB in tensors, %.1f MiB reserved by LibTorch\n", peaks.allocated_mib,
                   peaks.reserved_mib);

@@ -191,6 +191,7 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
       if (!options.confidence_dir.empty()) write_overlay(options.confidence_dir, i - 1, odometry.last_pair());
       add_pose(i, r.T_w_c);
       results.push_back(std::move(r));
+      if (i == 1 && options.after_first_pair) options.after_first_pair();
       if (options.flush_every > 0 && results.size() % options.flush_every == 0) flush();
       progress.update(i, clock.elapsed_s());
     }

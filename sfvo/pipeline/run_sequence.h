@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,10 @@ struct RunOptions {
   size_t flush_every = 20;
   bool progress = true;          ///< a progress bar on stderr
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by SIGINT) to end after the current frame
+  /// Called once, right after the first frame pair: the pair in which cuDNN's autotuner tries each
+  /// convolution's algorithms and CUDA graphs are captured, so that a caller can tell that warm-up's
+  /// cost (its peak memory, say) from the steady state's.
+  std::function<void()> after_first_pair;
 };
 
 struct RunSummary {

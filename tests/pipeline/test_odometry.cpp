@@ -203,6 +203,28 @@ TEST_CASE("a run whose network gives NaN weights keeps finite poses and counts t
   }
 }
 
+TEST_CASE("the after-first-pair hook runs once, with the first pair's pose in place", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  Odometry odometry(OdometryOptions{}, std::make_unique<GroundTruthCorrespondences>());
+  RunOptions run;
+  run.trajectory_path = test::make_temp_dir("sfvo_odometry_hook") + "/traj.txt";
+  run.progress = false;
+  int calls = 0;
+  Eigen::Vector3d position_at_call = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  run.after_first_pair = [&] {
+    ++calls;
+    position_at_call = odometry.pose().translation();
+  };
+  run_sequence(*sequence, odometry, run);
+  CHECK(calls == 1);
+  const auto estimate = eval::read_trajectory(run.trajectory_path, eval::TrajectoryFormat::kKitti);
+  REQUIRE(estimate.size() == 6);
+  INFO("at the call " << position_at_call.transpose() << ", frame 1 " << estimate.position(1).transpose());
+  CHECK((estimate.position(1) - estimate.position(0)).norm() > 0.05);  // frame 1 is not frame 0
+  CHECK((position_at_call - estimate.position(1)).norm() < 1e-6);
+}
+
 namespace {
 
 // A sequence whose first frame has no ground truth, as in EuRoC (the motion capture starts after

@@ -3,8 +3,9 @@
 # over a sfvo_synth sequence rendered there at 480x640 (seed 9001, 40 frames), with a model
 # exported there for CUDA at that size; plainly, with --cuda-graph (one CPU thread, then every
 # core), and as bf16 and fp16 --norm-kernels exports with --cuda-graph. Prints each run's summary
-# (frames/s, mean stage times, the process's peak GPU memory), the median stage times per frame
-# after the first three frames, and how far apart the plain and graph trajectories are.
+# (frames/s, mean stage times, the process's peak GPU memory in the first frame pair and after it),
+# the median stage times per frame after the first three frames, and how far apart the plain and
+# graph trajectories are.
 # Then, for a trained SOURCE, the accuracy cost of mixed precision as a user meets it: the model
 # exported at its training size in fp32, bf16 and fp16 (the last two with --norm-kernels), each run
 # with --cuda-graph over a held-out 640x192 sequence (seed 9001, 60 frames; sfvo_infer resizes it
@@ -30,10 +31,11 @@ for precision in bf16 fp16; do
     --width 640 --device cuda --precision "$precision" --norm-kernels
 done
 # graph_all_cores: the graph run with LibTorch's CPU operators on every core, as sfvo_infer ran
-# before --cpu-threads (its default on CUDA is one thread). graph_fp16_wscap: the fp16 run with
-# cuDNN's convolution workspace capped at 1 MiB (PyTorch's CUDNN_CONV_WSCAP_DBG), to see how much of
-# fp16's peak above bf16's is convolution workspace.
-modes=(plain graph graph_all_cores graph_bf16 graph_fp16 graph_fp16_wscap)
+# before --cpu-threads (its default on CUDA is one thread). graph_wscap and graph_fp16_wscap: the
+# fp32 and fp16 runs with cuDNN's convolution workspace capped at 1 MiB (PyTorch's
+# CUDNN_CONV_WSCAP_DBG), to see how much of the first pair's peak (cuDNN's autotuning) and of the
+# later frames' is convolution workspace, and what the cap costs in time.
+modes=(plain graph graph_wscap graph_all_cores graph_bf16 graph_fp16 graph_fp16_wscap)
 for mode in "${modes[@]}"; do
   flags=()
   [ "$mode" != plain ] && flags=(--cuda-graph)
@@ -44,7 +46,7 @@ for mode in "${modes[@]}"; do
     graph_fp16*) file=.device-data/model_480x640_cuda_fp16.pt ;;
   esac
   cap=()
-  [ "$mode" = graph_fp16_wscap ] && cap=(env CUDNN_CONV_WSCAP_DBG=1)
+  [[ "$mode" == *_wscap ]] && cap=(env CUDNN_CONV_WSCAP_DBG=1)
   echo "== sfvo_infer $mode"
   "${cap[@]}" "$build/infer/sfvo_infer" --model "$file" --device cuda --root "$data" --sequence 00 --no-progress \
     --out ".device-data/trajectory_$mode.txt" --timing ".device-data/timing_$mode.csv" "${flags[@]}"
@@ -56,7 +58,7 @@ def rows(path):
 a, b = rows(".device-data/trajectory_plain.txt"), rows(".device-data/trajectory_graph.txt")
 diff = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
 print(f"trajectories: {len(a)} and {len(b)} poses, max |plain - graph| over all entries {diff:.3e} m")
-for mode in ("plain", "graph", "graph_all_cores", "graph_bf16", "graph_fp16", "graph_fp16_wscap"):
+for mode in ("plain", "graph", "graph_wscap", "graph_all_cores", "graph_bf16", "graph_fp16", "graph_fp16_wscap"):
     with open(f".device-data/timing_{mode}.csv") as f:
         records = list(csv.DictReader(f))[3:]
     stages = [k for k in records[0] if k not in ("frame", "total_s")]
