@@ -9,6 +9,8 @@
 #include <c10/cuda/CUDAGuard.h>
 #include <c10/cuda/CUDAStream.h>
 #include <cuda_runtime_api.h>
+
+#include "sfvo/core/torch_compat.h"
 #endif
 
 namespace sfvo {
@@ -65,8 +67,9 @@ void GraphedFunction::capture(const std::vector<torch::Tensor>& inputs) {
   {
     c10::cuda::CUDAStreamGuard guard(side);
     for (int i = 0; i < warmup_runs_; ++i) function_(graph->inputs);
+    const auto pool = compat::new_capture_pool();
     try {
-      graph->graph.capture_begin();
+      graph->graph.capture_begin(pool);
       graph->outputs = function_(graph->inputs);
       graph->graph.capture_end();
     } catch (const std::exception& e) {
@@ -76,6 +79,7 @@ void GraphedFunction::capture(const std::vector<torch::Tensor>& inputs) {
       cudaStreamEndCapture(side.stream(), &abandoned);
       if (abandoned != nullptr) cudaGraphDestroy(abandoned);
       cudaGetLastError();
+      compat::abandon_capture_pool(device.has_index() ? device.index() : c10::cuda::current_device(), pool);
       // The aborted capture also left the CUDA generator expecting its end: every random draw after
       // it failed ("Offset increment outside graph capture", LibTorch 2.11, H100, session 23). A
       // capture of one trivial kernel, begun and ended, closes that state through the public API.

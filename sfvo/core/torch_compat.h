@@ -109,3 +109,39 @@ class CudaAutocastPause {
 };
 
 }  // namespace sfvo::compat
+
+#ifdef SFVO_CUDA_GRAPHS  // sfvo/core/cuda_graph.cpp only: a CUDA build of LibTorch 2.x
+#include <ATen/cuda/CUDAGraph.h>
+#include <c10/cuda/CUDACachingAllocator.h>
+
+namespace sfvo::compat {
+
+/// The id of a fresh private memory pool for one CUDA graph capture, kept by the caller so that it
+/// can undo a capture that throws (abandon_capture_pool).
+using CapturePool = decltype(at::cuda::graph_pool_handle());
+inline CapturePool new_capture_pool() { return at::cuda::graph_pool_handle(); }
+
+/// After a capture that threw between capture_begin and a successful capture_end: stops the caching
+/// allocator from sending allocations to the capture's pool and hands the pool back. CUDAGraph's own
+/// reset does neither for a capture that never ended, and while a capture stays registered,
+/// LibTorch 2.11's emptyCache skips the default pool: every later emptyCache of the process was a
+/// no-op (test_cuda_memory after test_cuda_graph's aborted capture, H100, session 28).
+inline void abandon_capture_pool(c10::DeviceIndex device, CapturePool pool) {
+#if SFVO_TORCH_AT_LEAST(2, 3)
+  try {
+    c10::cuda::CUDACachingAllocator::endAllocateToPool(device, pool);
+  } catch (const c10::Error&) {  // capture_end had got that far
+  }
+  try {
+    c10::cuda::CUDACachingAllocator::releasePool(device, pool);
+  } catch (const c10::Error&) {
+  }
+#else
+  // Earlier versions name these steps differently (notifyCapture...); not handled.
+  (void)device;
+  (void)pool;
+#endif
+}
+
+}  // namespace sfvo::compat
+#endif

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "sfvo/core/cuda_graph.h"
+#include "sfvo/core/cuda_memory.h"
 #include "tests/support.h"
 
 namespace {
@@ -67,4 +68,13 @@ TEST_CASE("a function that synchronises with the host fails to capture with CUDA
   sfvo::GraphedFunction graphed(products, torch::Device(torch::kCUDA, 0));
   const auto in = std::vector<torch::Tensor>{torch::randn({8, 8}, options), torch::randn({8, 8}, options)};
   CHECK(torch::allclose(graphed(in)[0], products(in)[0], 1e-5, 1e-5));
+  // Nor did it leave the caching allocator capturing: with a capture registered there, LibTorch 2.11
+  // hands no cached memory back (its emptyCache skips the default pool), so a freed 256 MiB block
+  // would stay reserved for the rest of the process.
+  const torch::Device cuda(torch::kCUDA, 0);
+  sfvo::reset_cuda_memory_peaks(cuda);
+  const double reserved_before = sfvo::cuda_memory_peaks(cuda).reserved_mib;
+  { const auto block = torch::empty({64 << 20}, options.dtype(torch::kFloat32)); }
+  sfvo::reset_cuda_memory_peaks(cuda);
+  CHECK(sfvo::cuda_memory_peaks(cuda).reserved_mib < reserved_before + 255.0);
 }
