@@ -48,6 +48,8 @@ int main(int argc, char** argv) {
       ("device", "cpu or cuda (the model's device)", cxxopts::value<std::string>()->default_value("cpu"))
       ("no-tf32", "cuda: strict float32 matrix products and convolutions (TensorFloat-32 is the default there)")
       ("cuda-graph", "cuda: replay the model's per-frame work from CUDA graphs (fixed input size)")
+      ("no-cudnn-autotune", "cuda: cuDNN's heuristics choose each convolution's algorithm, instead of timing them "
+                            "all on the first frame pair")
       ("cpu-threads", "threads of LibTorch's CPU operators (0: one with --device cuda, LibTorch's default with cpu)",
        cxxopts::value<int>()->default_value("0"))
       ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
@@ -83,7 +85,7 @@ int main(int argc, char** argv) {
     if (device == "cuda" && !torch::cuda::is_available()) {
       throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
     }
-    if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"));
+    if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"), !args.count("no-cudnn-autotune"));
     const int cpu_threads = args["cpu-threads"].as<int>();
     if (cpu_threads < 0) throw sfvo::InputError("--cpu-threads: expected 0 or more, got " + std::to_string(cpu_threads));
     // With the network on the GPU the host's tensors are small (decoded frames, the correspondences
@@ -136,9 +138,10 @@ int main(int argc, char** argv) {
     }
     sfvo::pipeline::Odometry odometry(odometry_options, sfvo::pipeline::make_correspondence_source(mode, model, source));
 
-    // cuDNN's autotuner tries every algorithm of each convolution on the first pair, some with
-    // workspaces of gigabytes (4.8 GB in float32 at 480x640 on an H100), and the caching allocator
-    // would keep that reserved for the whole run: hand it back, and report the warm-up apart.
+    // The first pair peaked at 4.8 GB in float32 at 480x640 on an H100 (session 28; 137-275 MiB
+    // after it), and the caching allocator would keep that reserved for the whole run: hand it
+    // back, and report the warm-up apart. cuDNN's autotuner, which tries each convolution's
+    // algorithms with their workspaces, is the suspect (--no-cudnn-autotune to tell).
     std::optional<sfvo::CudaMemoryPeaks> warm_up_peaks;
     if (device == "cuda") {
       run.after_first_pair = [&] {

@@ -7,7 +7,9 @@ namespace sfvo {
 /// many as float16 has) and accumulates in float32; on Hopper it is about 8 times float32's matrix
 /// throughput. PyTorch leaves it off for matrix products by default, so a float32 run would
 /// otherwise pay full price for precision that correspondence matching does not use. cuDNN's
-/// autotuner times each convolution's algorithms once per shape: a sequence is one shape.
-void configure_cuda_math(bool tf32);
+/// autotuner times each convolution's algorithms once per shape: a sequence is one shape. Off
+/// (`autotune` false), cuDNN's heuristics pick the algorithm without trying it, and without the
+/// autotuner's workspaces.
+void configure_cuda_math(bool tf32, bool autotune = true);
 
 }  // namespace sfvo

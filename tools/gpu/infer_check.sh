@@ -31,11 +31,11 @@ for precision in bf16 fp16; do
     --width 640 --device cuda --precision "$precision" --norm-kernels
 done
 # graph_all_cores: the graph run with LibTorch's CPU operators on every core, as sfvo_infer ran
-# before --cpu-threads (its default on CUDA is one thread). graph_wscap and graph_fp16_wscap: the
-# fp32 and fp16 runs with cuDNN's convolution workspace capped at 1 MiB (PyTorch's
-# CUDNN_CONV_WSCAP_DBG), to see how much of the first pair's peak (cuDNN's autotuning) and of the
-# later frames' is convolution workspace, and what the cap costs in time.
-modes=(plain graph graph_wscap graph_all_cores graph_bf16 graph_fp16 graph_fp16_wscap)
+# before --cpu-threads (its default on CUDA is one thread). graph_no_autotune: the graph run with
+# cuDNN's heuristics instead of its autotuner, to see whether the autotuner makes the float32 first
+# pair's peak (4.8 GB in session 28; capping cuDNN's workspace with CUDNN_CONV_WSCAP_DBG=1 did not
+# move it) and what the heuristics cost per frame.
+modes=(plain graph graph_no_autotune graph_all_cores graph_bf16 graph_fp16)
 for mode in "${modes[@]}"; do
   flags=()
   [ "$mode" != plain ] && flags=(--cuda-graph)
@@ -43,12 +43,11 @@ for mode in "${modes[@]}"; do
   file=$model
   case $mode in
     graph_bf16) file=.device-data/model_480x640_cuda_bf16.pt ;;
-    graph_fp16*) file=.device-data/model_480x640_cuda_fp16.pt ;;
+    graph_fp16) file=.device-data/model_480x640_cuda_fp16.pt ;;
   esac
-  cap=()
-  [[ "$mode" == *_wscap ]] && cap=(env CUDNN_CONV_WSCAP_DBG=1)
+  [ "$mode" = graph_no_autotune ] && flags+=(--no-cudnn-autotune)
   echo "== sfvo_infer $mode"
-  "${cap[@]}" "$build/infer/sfvo_infer" --model "$file" --device cuda --root "$data" --sequence 00 --no-progress \
+  "$build/infer/sfvo_infer" --model "$file" --device cuda --root "$data" --sequence 00 --no-progress \
     --out ".device-data/trajectory_$mode.txt" --timing ".device-data/timing_$mode.csv" "${flags[@]}"
 done
 python3 - <<'PY'
@@ -58,7 +57,7 @@ def rows(path):
 a, b = rows(".device-data/trajectory_plain.txt"), rows(".device-data/trajectory_graph.txt")
 diff = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
 print(f"trajectories: {len(a)} and {len(b)} poses, max |plain - graph| over all entries {diff:.3e} m")
-for mode in ("plain", "graph", "graph_wscap", "graph_all_cores", "graph_bf16", "graph_fp16", "graph_fp16_wscap"):
+for mode in ("plain", "graph", "graph_no_autotune", "graph_all_cores", "graph_bf16", "graph_fp16"):
     with open(f".device-data/timing_{mode}.csv") as f:
         records = list(csv.DictReader(f))[3:]
     stages = [k for k in records[0] if k not in ("frame", "total_s")]
