@@ -12,7 +12,8 @@
 # the runs whose JSON is already in OUT_DIR and evaluates their trajectories again (an interrupted
 # evaluation, rows added to a table, or a newer sfvo_eval).
 # Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of
-# the sequences below; default the two KITTI-layout ones every earlier table used),
+# the sequences below; default the two KITTI-layout ones every earlier table used; the _b and _c
+# ones are four more of the same kind),
 # SFVO_RESULTS_TEXTURES (the held-out texture folder; default opencv-doc's images that show no
 # training texture's scene, see heldout_textures; before session 19 the held-out sequences drew
 # from the training photographs too). The EuRoC-layout sequences are distorted, unrectified
@@ -31,6 +32,11 @@ all_sequences=(
   "kitti_dynamic kitti 9002 3 640 192"
   "euroc_static euroc 9003 0 752 480"
   "euroc_dynamic euroc 9004 3 752 480"
+  # Four more KITTI-layout ones (session 28): two sequences decided too little between two models.
+  "kitti_static_b kitti 9011 0 640 192"
+  "kitti_dynamic_b kitti 9012 3 640 192"
+  "kitti_static_c kitti 9013 0 640 192"
+  "kitti_dynamic_c kitti 9014 3 640 192"
 )
 read -ra selected <<<"${SFVO_RESULTS_SEQUENCES:-kitti_static kitti_dynamic}"
 sequences=()
