@@ -10,7 +10,7 @@
 
 using namespace sfvo;
 
-TEST_CASE("a stop signal repeated at once is one request: the checkpoint is still written", "[training]") {
+TEST_CASE("a stop signal repeated at once is one stop request, not the second that gives up the checkpoint", "[training]") {
   // What `timeout -s INT` does: the signal to the command, then the same to its process group.
   training::ScopedStopSignals signals;
   training::clear_stop_request();
@@ -36,7 +36,6 @@ TEST_CASE("a second stop signal after a second takes the default action", "[trai
   }
   int status = 0;
   REQUIRE(waitpid(child, &status, 0) == child);
-  CHECK(WIFSIGNALED(status));
   CHECK((WIFSIGNALED(status) && WTERMSIG(status) == SIGINT));
   CHECK_FALSE(training::stop_requested());
 }
