@@ -12,6 +12,11 @@ namespace sfvo::loss {
 struct SfvoLossOptions {
   CorrespondenceLossOptions correspondence;
   ConfidenceLossOptions confidence;
+  /// λ_t and λ_r of L_trans and L_rot. The paper sums the terms unweighted (1, 1): an L1 error in
+  /// metres beside a geodesic one in radians, which on driving data are about 20 times apart, so
+  /// the rotation term steers training little. Other weights are an extension beyond the paper.
+  double translation_weight = 1.0;
+  double rotation_weight = 1.0;
 };
 
 /// Everything the SFVO loss compares: the estimated correspondences with their images, the solved
@@ -26,8 +31,8 @@ struct SfvoLossInputs {
   ConfidenceDirection confidence_backward;  ///< with the inverse ground-truth motion (t+1 into t)
 };
 
-/// L = L_corr + L_trans + L_rot + L_conf. Terms: "corr/<flow_fwd|flow_bwd|stereo_t|stereo_t1>",
-/// "trans", "rot", "conf/<fwd|bwd>/<ref_t|ref_r|trans|rot>"; total is their sum.
+/// L = L_corr + λ_t·L_trans + λ_r·L_rot + L_conf. Terms: "corr/<flow_fwd|flow_bwd|stereo_t|stereo_t1>",
+/// "trans", "rot" (weighted), "conf/<fwd|bwd>/<ref_t|ref_r|trans|rot>"; total is their sum.
 LossTerms sfvo_loss(const SfvoLossInputs& inputs, const SfvoLossOptions& options = {});
 
 }  // namespace sfvo::loss

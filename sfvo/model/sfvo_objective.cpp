@@ -35,6 +35,11 @@ void ObjectiveOptions::validate() const {
   rule(correspondence_supervision_weight >= 0 && std::isfinite(correspondence_supervision_weight),
        "loss.correspondence_supervision_weight = " + number_text(correspondence_supervision_weight) +
            " violates >= 0 and finite");
+  for (const auto& [key, value] : {std::pair{"translation_weight", terms.translation_weight},
+                                   std::pair{"rotation_weight", terms.rotation_weight}}) {
+    rule(value >= 0 && std::isfinite(value),
+         std::string("loss.") + key + " = " + number_text(value) + " violates >= 0 and finite");
+  }
   const auto& c = terms.confidence;
   rule(c.reference_margin >= 0 && c.reference_margin < 1,
        "loss.reference_margin = " + number_text(c.reference_margin) + " violates in [0, 1)");

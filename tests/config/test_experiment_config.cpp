@@ -41,6 +41,18 @@ TEST_CASE("loss.reference_form reads, writes back and names its choices", "[conf
                     Contains("loss.reference_form") && Contains("logit") && Contains("log_weight"));
 }
 
+TEST_CASE("loss.translation_weight and rotation_weight read and write back, the paper's 1 by default",
+          "[config][experiment]") {
+  const ExperimentConfig paper = load_experiment_config(write_config("{}"));
+  CHECK(paper.loss.terms.translation_weight == 1.0);
+  CHECK(paper.loss.terms.rotation_weight == 1.0);
+  const ExperimentConfig config = load_experiment_config(write_config("{}"), {"loss.rotation_weight=20"});
+  CHECK(config.loss.terms.rotation_weight == 20.0);
+  const auto again = parse_experiment_config(to_json(config), "r.json");
+  CHECK(again.loss.terms.rotation_weight == 20.0);
+  CHECK(again.loss.terms.translation_weight == 1.0);
+}
+
 TEST_CASE("an unknown top-level section is named with the registered sections", "[config][experiment]") {
   CHECK_THROWS_WITH(parse_experiment_config(Json::parse(R"({"trainig": {}})"), "c.json"),
                     Equals("c.json: trainig: unknown key; allowed keys: training, model, solver, loss, data"));
@@ -79,7 +91,7 @@ TEST_CASE("validation reports every problem of every section at once", "[config]
 TEST_CASE("validation names nested keys as the config spells them, with their values", "[config][experiment]") {
   const std::string path = write_config(
       R"({"data": {"samples": {"stride": 0, "brightness": 1.5}}, "model": {"flow": {"feature_channels": 6}},)"
-      R"( "solver": {"relative_damping": 1.5}, "loss": {"weight_epsilon": 0}})");
+      R"( "solver": {"relative_damping": 1.5}, "loss": {"weight_epsilon": 0, "rotation_weight": -2}})");
   try {
     load_experiment_config(path);
     FAIL("expected a validation error");
@@ -91,6 +103,7 @@ TEST_CASE("validation names nested keys as the config spells them, with their va
     CHECK_THAT(message, Contains("model.flow.feature_channels = 6 violates > 0 and divisible by 4"));
     CHECK_THAT(message, Contains("solver.relative_damping = 1.5 violates 0 <= x < 1"));
     CHECK_THAT(message, Contains("loss.weight_epsilon = 0 violates > 0"));
+    CHECK_THAT(message, Contains("loss.rotation_weight = -2 violates >= 0 and finite"));
     CHECK_THAT(message, !Contains("SampleOptions") && !Contains("UniMatchOptions") && !Contains("000000"));
   }
 }

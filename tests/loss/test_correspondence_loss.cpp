@@ -127,4 +127,13 @@ TEST_CASE("the SFVO loss is the sum of its correspondence, pose and confidence t
   const double corr = 3 * 0.08 / 0.4001;
   const double conf = 2 * (0.025 + 0.0 + 0.0 + std::acos(1 - 1e-7));
   CHECK(terms.total.item<double>() == Approx(corr + 0.3 + 0.1 + conf).epsilon(1e-6));
+
+  SfvoLossOptions weighted;
+  weighted.translation_weight = 2.0;
+  weighted.rotation_weight = 30.0;
+  const LossTerms w = sfvo_loss(in, weighted);
+  CHECK(w.term("trans").item<double>() == Approx(0.6).epsilon(1e-12));
+  CHECK(w.term("rot").item<double>() == Approx(3.0).epsilon(1e-12));
+  CHECK(w.term("conf/fwd/ref_t").item<double>() == Approx(0.025).epsilon(1e-12));
+  CHECK(w.total.item<double>() == Approx(corr + 0.6 + 3.0 + conf).epsilon(1e-6));
 }
