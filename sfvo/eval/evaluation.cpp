@@ -58,6 +58,7 @@ EvaluationResult evaluate_trajectories(const Trajectory& gt, const std::string& 
   const RelativePoseErrors rpe = relative_pose_errors(result.gt, result.est_aligned, options.rpe_delta_frames);
   result.rpe_translation_m = compute_statistics(rpe.translation_m);
   result.rpe_rotation_deg = compute_statistics(rpe.rotation_deg);
+  result.rpe_axes = axis_errors(rpe);
   result.kitti = kitti_odometry_errors(result.gt, result.est_aligned, options.kitti);
   require_finite_figures(result, gt_path, est_path);
   return result;

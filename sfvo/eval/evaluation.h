@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sfvo/eval/association.h"
+#include "sfvo/eval/axis_errors.h"
 #include "sfvo/eval/kitti_metrics.h"
 #include "sfvo/eval/statistics.h"
 #include "sfvo/eval/trajectory.h"
@@ -30,6 +31,7 @@ struct EvaluationResult {
   ErrorStatistics ate_m;               ///< Translation ATE after alignment, metres.
   ErrorStatistics rpe_translation_m;   ///< count 0 when fewer than two poses matched.
   ErrorStatistics rpe_rotation_deg;
+  AxisErrors rpe_axes;                 ///< The same RPE by axis of the camera frame.
   std::optional<KittiOdometryErrors> kitti;  ///< nullopt when the path is shorter than every segment.
   std::vector<double> ate_errors_m;    ///< Per matched pose.
   Trajectory gt;                       ///< Matched ground truth poses.

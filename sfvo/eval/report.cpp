@@ -1,5 +1,6 @@
 #include "sfvo/eval/report.h"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -10,6 +11,32 @@ namespace sfvo::eval {
 namespace {
 
 nlohmann::json value_or_null(bool defined, double value) { return defined ? nlohmann::json(value) : nlohmann::json(); }
+
+nlohmann::json xyz(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+nlohmann::json axis_json(const AxisErrors& axes) {
+  if (axes.count == 0) return nlohmann::json();
+  nlohmann::json correlation = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int j = 0; j < 3; ++j) {
+      const double c = axes.rotation_translation_correlation(i, j);
+      row.push_back(value_or_null(std::isfinite(c), c));
+    }
+    correlation.push_back(row);
+  }
+  nlohmann::json json;
+  json["rotation_deg_mean"] = xyz(axes.rotation_mean_deg);
+  json["rotation_deg_rmse"] = xyz(axes.rotation_rmse_deg);
+  json["translation_m_mean"] = xyz(axes.translation_mean_m);
+  json["translation_m_rmse"] = xyz(axes.translation_rmse_m);
+  json["correlation_rotation_translation"] = correlation;
+  return json;
+}
+
+std::string xyz_text(const Eigen::Vector3d& v, int decimals) {
+  return fixed(v.x(), decimals) + " " + fixed(v.y(), decimals) + " " + fixed(v.z(), decimals);
+}
 
 std::string alignment_description(const EvaluationResult& result) {
   switch (result.alignment) {
@@ -43,6 +70,8 @@ nlohmann::json to_json(const EvaluationResult& result) {
   json["rpe_rot_deg_mean"] = value_or_null(rpe, result.rpe_rotation_deg.mean);
   json["rpe_rot_deg_median"] = value_or_null(rpe, result.rpe_rotation_deg.median);
   json["rpe_rot_deg_max"] = value_or_null(rpe, result.rpe_rotation_deg.max);
+  // By axis of the camera frame: biases (the means) and errors that trade against each other.
+  json["rpe_axes"] = axis_json(result.rpe_axes);
   json["kitti_t_err_percent"] = value_or_null(kitti, kitti ? result.kitti->t_err_percent : 0.0);
   json["kitti_r_err_deg_per_100m"] = value_or_null(kitti, kitti ? result.kitti->r_err_deg_per_100m : 0.0);
   json["matched_poses"] = result.matched_poses;
@@ -68,6 +97,12 @@ std::string format_report(const EvaluationResult& result) {
         << "  rotation [deg]   rmse " << fixed(result.rpe_rotation_deg.rmse, 6) << "  mean "
         << fixed(result.rpe_rotation_deg.mean, 6) << "  median " << fixed(result.rpe_rotation_deg.median, 6)
         << "  max " << fixed(result.rpe_rotation_deg.max, 6) << "\n";
+    const AxisErrors& axes = result.rpe_axes;
+    out << "  by camera axis (x y z)\n"
+        << "    translation [m]  mean " << xyz_text(axes.translation_mean_m, 4) << "  rmse "
+        << xyz_text(axes.translation_rmse_m, 4) << "\n"
+        << "    rotation [deg]   mean " << xyz_text(axes.rotation_mean_deg, 4) << "  rmse "
+        << xyz_text(axes.rotation_rmse_deg, 4) << "\n";
   } else {
     out << "RPE: n/a (fewer than two matched poses)\n";
   }

@@ -4,7 +4,10 @@
 
 namespace sfvo::eval {
 
-double rotation_angle_rad(const Eigen::Matrix3d& R) {
+namespace {
+
+// The unit quaternion (x, y, z, w) of R with w >= 0, or zero for a matrix with none (all NaN).
+Eigen::Vector4d unit_quaternion(const Eigen::Matrix3d& R) {
   // Build the quaternion from the largest of (R00, R11, R22, trace): its component is then the
   // largest, so the division-free formulas below never lose it to cancellation.
   const double trace = R.trace();
@@ -23,9 +26,23 @@ double rotation_angle_rad(const Eigen::Matrix3d& R) {
     q(3) = R(k, j) - R(j, k);
   }
   const double norm = q.norm();
-  if (!(norm > 0.0)) return 0.0;
+  if (!(norm > 0.0)) return Eigen::Vector4d::Zero();
   q /= norm;
-  return 2.0 * std::atan2(q.head<3>().norm(), std::abs(q(3)));
+  return q(3) < 0.0 ? Eigen::Vector4d(-q) : q;
+}
+
+}  // namespace
+
+double rotation_angle_rad(const Eigen::Matrix3d& R) {
+  const Eigen::Vector4d q = unit_quaternion(R);
+  return 2.0 * std::atan2(q.head<3>().norm(), q(3));
+}
+
+Eigen::Vector3d rotation_vector_rad(const Eigen::Matrix3d& R) {
+  const Eigen::Vector4d q = unit_quaternion(R);
+  const double sine = q.head<3>().norm();
+  if (!(sine > 0.0)) return Eigen::Vector3d::Zero();
+  return q.head<3>() * (2.0 * std::atan2(sine, q(3)) / sine);
 }
 
 }  // namespace sfvo::eval

@@ -10,4 +10,8 @@ namespace sfvo::eval {
 /// stored in float precision) it gives the same angle as scipy's Rotation.from_matrix, which evo uses.
 double rotation_angle_rad(const Eigen::Matrix3d& R);
 
+/// Rotation vector of R (unit axis times angle, radians, angle in [0, pi]) through the same
+/// quaternion: its components say about which axis a rotation error lies.
+Eigen::Vector3d rotation_vector_rad(const Eigen::Matrix3d& R);
+
 }  // namespace sfvo::eval

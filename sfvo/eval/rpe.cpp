@@ -23,6 +23,8 @@ RelativePoseErrors relative_pose_errors(const Trajectory& gt, const Trajectory& 
     const Eigen::Isometry3d E = gt_k_next.inverse() * est_k_next;
     errors.translation_m.push_back(E.translation().norm());
     errors.rotation_deg.push_back(rotation_angle_rad(E.linear()) * kRadToDeg);
+    errors.translation_xyz_m.push_back(E.translation());
+    errors.rotation_xyz_deg.push_back(rotation_vector_rad(E.linear()) * kRadToDeg);
   }
   return errors;
 }

@@ -3,6 +3,8 @@
 #include <cstddef>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "sfvo/eval/trajectory.h"
 
 namespace sfvo::eval {
@@ -11,6 +13,10 @@ namespace sfvo::eval {
 struct RelativePoseErrors {
   std::vector<double> translation_m;   ///< |t(E_k)|
   std::vector<double> rotation_deg;    ///< angle(R(E_k)) in degrees
+  /// t(E_k) and the rotation vector of R(E_k) in degrees: the errors by axis of the camera frame
+  /// (E_k lives in the ground truth's frame k + delta, which for small errors is the estimate's).
+  std::vector<Eigen::Vector3d> translation_xyz_m;
+  std::vector<Eigen::Vector3d> rotation_xyz_deg;
 };
 
 /// Relative pose error between poses k and k + delta_frames, for k = 0, delta, 2 delta, ... (evo's
