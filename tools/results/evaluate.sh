@@ -10,7 +10,8 @@
 # of one point is singular) and one per NAME=MODEL.pt (exported models: e.g. sfvo=, coupled=,
 # untrained= from `sfvo_export --untrained configs/synthetic.json`). SFVO_RESULTS_REUSE=1 keeps
 # the runs whose JSON is already in OUT_DIR and evaluates their trajectories again (an interrupted
-# evaluation, rows added to a table, or a newer sfvo_eval).
+# evaluation, rows added to a table, or a newer sfvo_eval). `tools/results/results_table.py --axes
+# OUT_DIR` gives the same runs' RPE by camera axis (biases, and yaw traded against sideways motion).
 # Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of
 # the sequences below; default the two KITTI-layout ones every earlier table used; the _b and _c
 # ones are four more of the same kind),
