@@ -4,7 +4,8 @@ sfvo_add_test(test_deploy
     test_shipped_model.cpp
     ../model/sfvo_test_scene.cpp
   DEPS sfvo::deploy sfvo::pipeline sfvo::dataset sfvo::training sfvo::loss sfvo::model sfvo::core)
-target_compile_definitions(test_deploy PRIVATE SFVO_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/sfvo_synthetic_small.pt")
+target_compile_definitions(test_deploy PRIVATE SFVO_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/sfvo_synthetic_small.pt"
+                           SFVO_EXPORT_BEFORE_FRAME="${CMAKE_CURRENT_SOURCE_DIR}/data/export_before_frame.pt")
 # The Python side of the export check uses Debian's python3-torch (the system interpreter: a
 # pyenv or venv python3 earlier on PATH usually has no torch).
 find_program(SFVO_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -58,8 +58,8 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   const auto target = sfvo::loss::reduce_field(batch.disparity, batch.disparity_valid, 8);
   const double epe = sfvo::loss::end_point_error(disparity, target.values, target.valid).item<double>();
   CAPTURE(path, epe);
-  // Measured on this pair: 0.22 (the shipped model of session 5), 0.94 (session 3's), 5.08 (the
-  // untrained network of its config, exported the same way).
+  // Measured on this pair: 0.14 (the model shipped in session 30), 0.22 (session 5's), 0.94
+  // (session 3's), 5.08 (the untrained network of its config, exported the same way).
   CHECK(epe < 0.5);
   // The pose, against standing still (the warm start it was given): the pair moves about 0.8 m.
   const auto t = out[1].toTensor().to(torch::kFloat64).view({3});
@@ -67,8 +67,8 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   const double error_m = (t - t_true).norm().item<double>();
   const double motion_m = t_true.norm().item<double>();
   CAPTURE(t, t_true, error_m, motion_m);
-  // Measured: 0.278 m off a 0.775 m motion (the model's held-out median is 0.27-0.38 m); a broken
-  // pose path that returns its warm start is off by the whole motion.
+  // Measured: 0.280 m off a 0.775 m motion (session 5's model: 0.278 m; held-out medians are
+  // 0.16-0.31 m); a broken pose path that returns its warm start is off by the whole motion.
   CHECK(motion_m > 0.5);
   CHECK(error_m < 0.5 * motion_m);
 }
@@ -102,9 +102,10 @@ TEST_CASE("the shipped model computes what its network computes, and exports aga
 }
 
 TEST_CASE("an export made before `frame` existed still runs through the odometry's network", "[deploy][shipped]") {
-  // The shipped file predates `frame` and `frame_pair_problem`: the runtime keeps to `stereo` and
-  // `pair_problem` for it, and the flow backbone runs in the pair as it did.
-  const auto shipped = sfvo::pipeline::load_sfvo_model(shipped_model_path(), torch::kCPU);
+  // The model shipped until session 30 predates `frame` and `frame_pair_problem` (the same file,
+  // kept as test data): the runtime keeps to `stereo` and `pair_problem` for it, and the flow
+  // backbone runs in the pair as it did.
+  const auto shipped = sfvo::pipeline::load_sfvo_model(SFVO_EXPORT_BEFORE_FRAME, torch::kCPU);
   REQUIRE_FALSE(shipped.module.find_method("frame").has_value());
   auto module = shipped.module;
   auto network = sfvo::pipeline::torchscript_network(shipped);

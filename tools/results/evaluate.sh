@@ -14,7 +14,7 @@
 # OUT_DIR` gives the same runs' RPE by camera axis (biases, and yaw traded against sideways motion).
 # Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of
 # the sequences below; default the two KITTI-layout ones every earlier table used; the _b and _c
-# ones are four more of the same kind),
+# ones are four more of the same kind, the _d ones two more),
 # SFVO_RESULTS_TEXTURES (the held-out texture folder; default opencv-doc's images that show no
 # training texture's scene, see heldout_textures; before session 19 the held-out sequences drew
 # from the training photographs too). The EuRoC-layout sequences are distorted, unrectified
@@ -38,6 +38,9 @@ all_sequences=(
   "kitti_dynamic_b kitti 9012 3 640 192"
   "kitti_static_c kitti 9013 0 640 192"
   "kitti_dynamic_c kitti 9014 3 640 192"
+  # Two more (session 30), for a check on sequences that no choice between models had looked at.
+  "kitti_static_d kitti 9015 0 640 192"
+  "kitti_dynamic_d kitti 9016 3 640 192"
 )
 read -ra selected <<<"${SFVO_RESULTS_SEQUENCES:-kitti_static kitti_dynamic}"
 sequences=()
