@@ -1,10 +1,11 @@
 #include "sfvo/eval/axis_errors.h"
 
-#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "sfvo/eval/statistics.h"
 
 namespace sfvo::eval {
 namespace {
@@ -12,16 +13,23 @@ namespace {
 // Below this share of its kind's squared size, an error's spread counts as rounding noise.
 constexpr double kConstantSpread = 1e-12;
 
-Eigen::Vector3d mean_of(const std::vector<Eigen::Vector3d>& values) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& v : values) sum += v;
-  return sum / static_cast<double>(values.size());
-}
+// Mean, rmse and spread of each component, from compute_statistics (which takes the spread in
+// two passes, so that small spreads do not cancel).
+struct ComponentStatistics {
+  Eigen::Vector3d mean, rmse, std;
+};
 
-Eigen::Vector3d rmse_of(const std::vector<Eigen::Vector3d>& values) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& v : values) sum += v.cwiseAbs2();
-  return (sum / static_cast<double>(values.size())).cwiseSqrt();
+ComponentStatistics component_statistics(const std::vector<Eigen::Vector3d>& values) {
+  ComponentStatistics out;
+  std::vector<double> component(values.size());
+  for (int axis = 0; axis < 3; ++axis) {
+    for (std::size_t k = 0; k < values.size(); ++k) component[k] = values[k](axis);
+    const ErrorStatistics stats = compute_statistics(component);
+    out.mean(axis) = stats.mean;
+    out.rmse(axis) = stats.rmse;
+    out.std(axis) = stats.std;
+  }
+  return out;
 }
 
 }  // namespace
@@ -36,30 +44,24 @@ AxisErrors axis_errors(const RelativePoseErrors& errors) {
   }
   out.count = r.size();
   if (r.empty()) return out;
-  out.rotation_mean_deg = mean_of(r);
-  out.rotation_rmse_deg = rmse_of(r);
-  out.translation_mean_m = mean_of(t);
-  out.translation_rmse_m = rmse_of(t);
-  // Centred sums in a second pass, as compute_statistics does: small spreads cancel otherwise.
-  Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d r_squares = Eigen::Vector3d::Zero(), t_squares = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k < r.size(); ++k) {
-    const Eigen::Vector3d dr = r[k] - out.rotation_mean_deg, dt = t[k] - out.translation_mean_m;
-    cross += dr * dt.transpose();
-    r_squares += dr.cwiseAbs2();
-    t_squares += dt.cwiseAbs2();
-  }
-  const double n = static_cast<double>(r.size());
+  const ComponentStatistics rs = component_statistics(r), ts = component_statistics(t);
+  out.rotation_mean_deg = rs.mean;
+  out.rotation_rmse_deg = rs.rmse;
+  out.translation_mean_m = ts.mean;
+  out.translation_rmse_m = ts.rmse;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (std::size_t k = 0; k < r.size(); ++k) covariance += (r[k] - rs.mean) * (t[k] - ts.mean).transpose();
+  covariance /= static_cast<double>(r.size());
   // An error varies when its spread is more than rounding noise on the size of all three errors of
   // its kind: a component that is 0 up to rounding has no correlation to speak of.
-  const double r_scale = out.rotation_rmse_deg.squaredNorm() * n, t_scale = out.translation_rmse_m.squaredNorm() * n;
-  const auto varies = [](double centred_squares, double scale) { return centred_squares > kConstantSpread * scale; };
+  const auto varies = [](double std, const Eigen::Vector3d& rmse) {
+    return std * std > kConstantSpread * rmse.squaredNorm();
+  };
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
       out.rotation_translation_correlation(i, j) =
-          varies(r_squares(i), r_scale) && varies(t_squares(j), t_scale)
-              ? cross(i, j) / (std::sqrt(r_squares(i)) * std::sqrt(t_squares(j)))
-              : std::numeric_limits<double>::quiet_NaN();
+          varies(rs.std(i), rs.rmse) && varies(ts.std(j), ts.rmse) ? covariance(i, j) / (rs.std(i) * ts.std(j))
+                                                                   : std::numeric_limits<double>::quiet_NaN();
     }
   }
   return out;

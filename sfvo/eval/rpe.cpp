@@ -21,10 +21,12 @@ RelativePoseErrors relative_pose_errors(const Trajectory& gt, const Trajectory& 
     const Eigen::Isometry3d gt_k_next = gt.T_w_c[k].inverse() * gt.T_w_c[k + delta_frames];
     const Eigen::Isometry3d est_k_next = est.T_w_c[k].inverse() * est.T_w_c[k + delta_frames];
     const Eigen::Isometry3d E = gt_k_next.inverse() * est_k_next;
+    // The rotation vector's length is the angle (rotation_angle_rad's): one quaternion per pair.
+    const Eigen::Vector3d rotation_deg = rotation_vector_rad(E.linear()) * kRadToDeg;
     errors.translation_m.push_back(E.translation().norm());
-    errors.rotation_deg.push_back(rotation_angle_rad(E.linear()) * kRadToDeg);
+    errors.rotation_deg.push_back(rotation_deg.norm());
     errors.translation_xyz_m.push_back(E.translation());
-    errors.rotation_xyz_deg.push_back(rotation_vector_rad(E.linear()) * kRadToDeg);
+    errors.rotation_xyz_deg.push_back(rotation_deg);
   }
   return errors;
 }
