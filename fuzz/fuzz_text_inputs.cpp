@@ -1,8 +1,9 @@
 // libFuzzer target for the readers of the text files a user hands over: trajectories (KITTI, TUM,
-// EuRoC), KITTI calib.txt / poses / times.txt, EuRoC sensor.yaml / data.csv / ground truth, a rig
-// JSON file, PFM depth, the experiment config, a --set override and the training log of a resumed
-// run. The first byte picks the reader; the rest is the file. Any input must parse or raise
-// sfvo::InputError; anything else is a bug.
+// EuRoC), KITTI calib.txt / poses / times.txt, EuRoC sensor.yaml / data.csv / ground truth, the
+// rectified_camera.yaml of synthetic EuRoC dense ground truth, a rig JSON file, PFM depth, the
+// experiment config, a --set override and the training log of a resumed run. The first byte picks
+// the reader; the rest is the file. Any input must parse or raise sfvo::InputError; anything else
+// is a bug.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -28,7 +29,7 @@ std::string write_input(const std::string& name, const uint8_t* data, size_t siz
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
-  const int reader = data[0] % 15;
+  const int reader = data[0] % 16;
   ++data;
   --size;
   using sfvo::eval::TrajectoryFormat;
@@ -53,6 +54,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         sfvo::config::validate(sfvo::config::parse_experiment_config(resolved, "--set"), "--set");
         break;
       }
+      case 15: sfvo::dataset::read_dense_ground_truth_camera(write_input("rectified_camera.yaml", data, size)); break;
       case 14: {  // a resumed run's train_log.jsonl, whose kept lines are parsed back
         const auto path = write_input("train_log.jsonl", data, size);
         sfvo::training::TrainingLog(path, 1 << 20);

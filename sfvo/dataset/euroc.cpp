@@ -1,14 +1,17 @@
 #include "sfvo/dataset/euroc.h"
 
+#include "sfvo/core/atomic_file.h"
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/image_io.h"
 #include "sfvo/dataset/text_parsing.h"
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
 namespace sfvo::dataset {
@@ -45,6 +48,18 @@ std::vector<double> numbers(const YAML::Node& parent, const std::string& key, si
     out.push_back(v);
   }
   return out;
+}
+
+double number(const YAML::Node& parent, const std::string& key, const std::string& path) {
+  const YAML::Node node = require(parent, key, path);
+  double v = 0.0;
+  try {
+    v = node.as<double>();
+  } catch (const YAML::Exception&) {
+    throw_input_error(path, line_of(node), "a number for " + key, node.IsScalar() ? "'" + node.Scalar() + "'" : "a list or map");
+  }
+  if (!std::isfinite(v)) throw_input_error(path, line_of(node), "a finite number for " + key, node.Scalar());
+  return v;
 }
 
 std::string text(const YAML::Node& parent, const std::string& key, const std::string& path) {
@@ -105,16 +120,32 @@ EurocCameraInfo camera_info(const YAML::Node& root, const std::string& path) {
   return info;
 }
 
-}  // namespace
+// Ground truth made for another rectification (another OpenCV, edited calibration) would be wrong
+// by whole pixels without any error, so it is refused. 1e-3 px allows printing and platform noise.
+void check_same_rectification(const DenseGroundTruthCamera& written, const cv::Size& size, const StereoCamera& here,
+                              const std::string& path) {
+  const StereoCamera& w = written.camera;
+  const double worst = std::max({std::abs(w.fx - here.fx), std::abs(w.fy - here.fy), std::abs(w.cx - here.cx),
+                                 std::abs(w.cy - here.cy)});
+  if (written.size != size || worst > 1e-3 || std::abs(w.baseline_m - here.baseline_m) > 1e-6 * here.baseline_m) {
+    std::ostringstream expected, got;
+    expected << std::setprecision(9) << "the rectification of sensor.yaml: " << size.width << "x" << size.height
+             << ", fx fy cx cy " << here.fx << " " << here.fy << " " << here.cx << " " << here.cy << ", baseline "
+             << here.baseline_m << " m";
+    got << std::setprecision(9) << written.size.width << "x" << written.size.height << ", fx fy cx cy " << w.fx << " "
+        << w.fy << " " << w.cx << " " << w.cy << ", baseline " << w.baseline_m << " m";
+    throw_input_error(path, 0, expected.str(), got.str());
+  }
+}
 
-EurocCameraInfo read_euroc_sensor_yaml(const std::string& path) {
+// Reads and parses a YAML file of the layout. The real files start with OpenCV's "%YAML:1.0", which
+// is no YAML directive; it is commented out so that line numbers stay those of the file.
+YAML::Node load_yaml(const std::string& path, const std::string& what) {
   std::ifstream in(path);
-  if (!in) throw_input_error(path, "sensor.yaml not found");
+  if (!in) throw_input_error(path, what + " not found");
   std::stringstream buffer;
   buffer << in.rdbuf();
   std::string content = buffer.str();
-  // The real files start with OpenCV's "%YAML:1.0", which is no YAML directive; comment it out so
-  // that line numbers stay those of the file.
   if (content.rfind("%YAML:", 0) == 0) content.insert(0, "#");
   YAML::Node root;
   try {
@@ -123,12 +154,57 @@ EurocCameraInfo read_euroc_sensor_yaml(const std::string& path) {
     throw_input_error(path, e.mark.line >= 0 ? e.mark.line + 1 : 0, "valid YAML", e.msg);
   }
   if (!root.IsMap()) throw_input_error(path, 0, "a YAML map", "another document");
+  return root;
+}
+
+}  // namespace
+
+EurocCameraInfo read_euroc_sensor_yaml(const std::string& path) {
+  const YAML::Node root = load_yaml(path, "sensor.yaml");
   try {
     return camera_info(root, path);
   } catch (const YAML::Exception& e) {
     // What the checks in camera_info do not foresee (found by fuzz/fuzz_text_inputs.cpp) still names the file.
     throw_input_error(path, e.mark.line >= 0 ? e.mark.line + 1 : 0, "a sensor.yaml of the EuRoC layout", e.msg);
   }
+}
+
+DenseGroundTruthCamera read_dense_ground_truth_camera(const std::string& path) {
+  const YAML::Node root = load_yaml(path, "rectified_camera.yaml");
+  try {
+    const auto resolution = numbers(root, "resolution", 2, path);
+    const auto intrinsics = numbers(root, "intrinsics", 4, path);
+    const double baseline = number(root, "baseline_m", path);
+    if (!(resolution[0] >= 1 && resolution[1] >= 1 && resolution[0] <= 65536 && resolution[1] <= 65536)) {
+      throw_input_error(path, line_of(root["resolution"]), "a positive resolution", std::to_string(resolution[0]));
+    }
+    if (!(intrinsics[0] > 0.0 && intrinsics[1] > 0.0 && baseline > 0.0)) {
+      throw_input_error(path, line_of(root["intrinsics"]), "positive fx, fy and baseline_m",
+                        std::to_string(intrinsics[0]) + ", " + std::to_string(intrinsics[1]) + ", " +
+                            std::to_string(baseline));
+    }
+    DenseGroundTruthCamera out;
+    out.size = cv::Size(static_cast<int>(resolution[0]), static_cast<int>(resolution[1]));
+    out.camera.fx = intrinsics[0];
+    out.camera.fy = intrinsics[1];
+    out.camera.cx = intrinsics[2];
+    out.camera.cy = intrinsics[3];
+    out.camera.baseline_m = baseline;
+    return out;
+  } catch (const YAML::Exception& e) {
+    throw_input_error(path, e.mark.line >= 0 ? e.mark.line + 1 : 0, "a rectified_camera.yaml", e.msg);
+  }
+}
+
+void write_dense_ground_truth_camera(const std::string& path, const DenseGroundTruthCamera& rectified) {
+  write_file_atomically(path, [&](std::ostream& out) {
+    const StereoCamera& c = rectified.camera;
+    out << std::setprecision(17)
+        << "# The rectified cam0 (OpenCV stereoRectify, alpha 0) that the dense ground truth beside this file\n"
+           "# belongs to; a loader whose rectification differs must not use it.\nresolution: ["
+        << rectified.size.width << ", " << rectified.size.height << "]\nintrinsics: [" << c.fx << ", " << c.fy << ", "
+        << c.cx << ", " << c.cy << "] #fx, fy, cx, cy\nbaseline_m: " << c.baseline_m << "\n";
+  });
 }
 
 std::vector<EurocImage> read_euroc_image_list(const std::string& path) {
@@ -188,6 +264,14 @@ EurocSequence::EurocSequence(const std::string& root, const std::string& sequenc
       T_w_c_.push_back(T_w_b ? std::optional<Eigen::Isometry3d>(*T_w_b * T_b_rect) : std::nullopt);
     }
   }
+
+  const fs::path dense = mav0 / "dense_ground_truth";
+  if (fs::is_directory(dense)) {
+    const std::string path = (dense / "rectified_camera.yaml").string();
+    const DenseGroundTruthCamera written = read_dense_ground_truth_camera(path);
+    check_same_rectification(written, size_, rectifier_->camera(), path);
+    dense_dir_ = dense.string();
+  }
 }
 
 StereoFrame EurocSequence::frame(size_t i) const {
@@ -205,6 +289,29 @@ StereoFrame EurocSequence::frame(size_t i) const {
   out.right = rectifier_->rectify_right(right);
   out.timestamp_ns = left_[i].timestamp_ns;
   return out;
+}
+
+DenseGroundTruth EurocSequence::dense_ground_truth(size_t i, unsigned fields) const {
+  DenseGroundTruth gt;
+  if (dense_dir_.empty()) return gt;
+  if (i >= size()) throw std::out_of_range(name() + ": dense ground truth of frame " + std::to_string(i) + " of " + std::to_string(size()));
+  const std::string stem = fs::path(left_[i].path).stem().string();
+  auto load = [&](const char* sub, const char* ext, auto reader) -> std::optional<DenseField> {
+    const std::string path = (fs::path(dense_dir_) / sub / (stem + ext)).string();
+    if (!fs::is_regular_file(path)) return std::nullopt;
+    DenseField field = reader(path);
+    if (field.values.size() != size_) {
+      throw_input_error(path, 0, "ground truth of the image size " + std::to_string(size_.width) + "x" +
+                                     std::to_string(size_.height),
+                        std::to_string(field.values.cols) + "x" + std::to_string(field.values.rows));
+    }
+    return field;
+  };
+  if (fields & DenseGroundTruth::kDisparity) gt.disparity = load("disparity", ".png", read_disparity_png);
+  if (fields & DenseGroundTruth::kFlowForward) gt.flow_fw = load("flow_fw", ".png", read_flow_png);
+  if (fields & DenseGroundTruth::kFlowBackward) gt.flow_bw = load("flow_bw", ".png", read_flow_png);
+  if (fields & DenseGroundTruth::kDepth) gt.depth = load("depth", ".npy", read_depth);
+  return gt;
 }
 
 Eigen::Isometry3d EurocSequence::T_w_c(size_t i) const {

@@ -25,6 +25,20 @@ struct EurocCameraInfo {
 /// a non-number or NaN, an unsupported camera or distortion model, or a T_BS that is not rigid.
 EurocCameraInfo read_euroc_sensor_yaml(const std::string& path);
 
+/// The rectified left camera that a sequence's dense ground truth belongs to: the file
+/// mav0/dense_ground_truth/rectified_camera.yaml, which sfvo_synth writes beside that ground truth
+/// (the real recordings have neither). Units: pixels at `size`, metres.
+struct DenseGroundTruthCamera {
+  cv::Size size;
+  StereoCamera camera;
+};
+
+/// Throws InputError "path:line: expected ..." naming the key for a missing key, a non-number,
+/// a resolution out of range, or a non-positive focal length or baseline.
+DenseGroundTruthCamera read_dense_ground_truth_camera(const std::string& path);
+/// Writes the file read_dense_ground_truth_camera reads, atomically, to 17 digits.
+void write_dense_ground_truth_camera(const std::string& path, const DenseGroundTruthCamera& rectified);
+
 /// One line of cam*/data.csv.
 struct EurocImage {
   int64_t timestamp_ns = 0;
@@ -40,6 +54,11 @@ std::vector<EurocImage> read_euroc_image_list(const std::string& path);
 /// OpenCV once per sequence. Frames: T_w_c(i) is the rectified left camera in the ground-truth world,
 /// T_w_b(t) · T_BS(cam0) · T_cam0_rect, with the body pose interpolated (slerp) at the image time;
 /// frames outside ground-truth coverage have none (they are run but not evaluated).
+///
+/// Dense ground truth (sfvo_synth's extension of the layout) lives in mav0/dense_ground_truth:
+/// disparity/, flow_fw/, flow_bw/ (KITTI-2015 PNGs) and depth/ (.npy), one file per cam0 image of
+/// the same name, all on the rectified left image. It is used only when its rectified_camera.yaml
+/// matches the rectification computed here; otherwise the constructor throws InputError naming it.
 class EurocSequence : public StereoSequence {
  public:
   EurocSequence(const std::string& root, const std::string& sequence);
@@ -52,6 +71,7 @@ class EurocSequence : public StereoSequence {
   int64_t timestamp_ns(size_t i) const override { return left_.at(i).timestamp_ns; }
   bool has_ground_truth(size_t i) const override { return i < T_w_c_.size() && T_w_c_[i].has_value(); }
   Eigen::Isometry3d T_w_c(size_t i) const override;
+  DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const override;
 
   const StereoRectifier& rectifier() const { return *rectifier_; }
   const EurocCameraInfo& cam0() const { return cam0_; }
@@ -64,6 +84,7 @@ class EurocSequence : public StereoSequence {
   cv::Size size_;
   std::vector<EurocImage> left_, right_;
   std::vector<std::optional<Eigen::Isometry3d>> T_w_c_;
+  std::string dense_dir_;  // empty: no dense ground truth
 };
 
 }  // namespace sfvo::dataset

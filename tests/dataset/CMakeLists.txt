@@ -10,6 +10,7 @@ sfvo_add_test(test_dataset
     test_samples.cpp
     test_sequence_check.cpp
     test_stereo_alignment.cpp
+    test_synthetic_euroc.cpp
     test_synthetic_kitti.cpp
   DEPS sfvo::dataset)
 target_compile_definitions(test_dataset PRIVATE SFVO_DATASET_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

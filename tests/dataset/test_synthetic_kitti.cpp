@@ -14,49 +14,6 @@
 using sfvo::dataset::KittiCamera;
 using sfvo::dataset::KittiSequence;
 
-namespace {
-
-// Flow of pixel (x, y) with depth z under the rigid motion T_next_cur of a pinhole camera.
-cv::Vec2d rigid_flow(const sfvo::StereoCamera& cam, const Eigen::Isometry3d& T_next_cur, int x, int y, double z) {
-  const Eigen::Vector3d X(z * (x - cam.cx) / cam.fx, z * (y - cam.cy) / cam.fy, z);
-  const Eigen::Vector3d Xn = T_next_cur * X;
-  return {cam.fx * Xn.x() / Xn.z() + cam.cx - x, cam.fy * Xn.y() / Xn.z() + cam.cy - y};
-}
-
-struct FlowCheck {
-  double max_error = 0.0;
-  long valid = 0;
-  long total = 0;
-  long moving = 0;  // valid pixels whose flow differs from the static-scene flow by more than 1 px
-};
-
-FlowCheck check_flow(const KittiSequence& seq, size_t i, bool forward) {
-  const auto gt = seq.dense_ground_truth(i);
-  REQUIRE(gt.depth);
-  const auto& flow = forward ? gt.flow_fw : gt.flow_bw;
-  REQUIRE(flow);
-  const size_t j = forward ? i + 1 : i - 1;
-  const Eigen::Isometry3d T_next_cur = seq.T_w_c(j).inverse() * seq.T_w_c(i);
-  FlowCheck out;
-  for (int y = 0; y < flow->values.rows; ++y) {
-    for (int x = 0; x < flow->values.cols; ++x) {
-      ++out.total;
-      if (!flow->valid.at<uint8_t>(y, x)) continue;
-      ++out.valid;
-      const cv::Vec2d expected = rigid_flow(seq.camera(), T_next_cur, x, y, gt.depth->values.at<float>(y, x));
-      const cv::Vec2f stored = flow->values.at<cv::Vec2f>(y, x);
-      const double error = std::hypot(stored[0] - expected[0], stored[1] - expected[1]);
-      if (error > 1.0) {
-        ++out.moving;
-      } else {
-        out.max_error = std::max(out.max_error, error);
-      }
-    }
-  }
-  return out;
-}
-
-}  // namespace
 
 TEST_CASE("synthetic KITTI disparity equals fx times baseline over depth", "[dataset][synthetic]") {
   const auto& tiny = sfvo::test::tiny_kitti();
@@ -86,8 +43,8 @@ TEST_CASE("synthetic KITTI flow files equal the flow from depth and the camera p
   const auto& tiny = sfvo::test::tiny_kitti();
   const KittiSequence seq(tiny.root, "00", KittiCamera::kColor);
   for (size_t i = 0; i + 1 < seq.size(); ++i) {
-    const FlowCheck fw = check_flow(seq, i, true);
-    const FlowCheck bw = check_flow(seq, i + 1, false);
+    const sfvo::test::FlowCheck fw = sfvo::test::check_ground_truth_flow(seq, i, true);
+    const sfvo::test::FlowCheck bw = sfvo::test::check_ground_truth_flow(seq, i + 1, false);
     INFO("frame " << i << ": forward valid " << fw.valid << "/" << fw.total << ", max error " << fw.max_error);
     // Static scene: every valid pixel follows the rigid flow up to the PNG's 1/64 px quantization.
     CHECK(fw.moving == 0);
@@ -106,7 +63,7 @@ TEST_CASE("synthetic KITTI moving objects carry their own flow", "[dataset][synt
   const auto& tiny = sfvo::test::tiny_kitti(true);
   const KittiSequence seq(tiny.root, "00", KittiCamera::kColor);
   long moving = 0;
-  for (size_t i = 0; i + 1 < seq.size(); ++i) moving += check_flow(seq, i, true).moving;
+  for (size_t i = 0; i + 1 < seq.size(); ++i) moving += sfvo::test::check_ground_truth_flow(seq, i, true).moving;
   CHECK(moving > 20);
 }
 

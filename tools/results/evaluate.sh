@@ -18,7 +18,8 @@
 # SFVO_RESULTS_TEXTURES (the held-out texture folder; default opencv-doc's images that show no
 # training texture's scene, see heldout_textures; before session 19 the held-out sequences drew
 # from the training photographs too). The EuRoC-layout sequences are distorted, unrectified
-# gray images as in the real dataset, with no dense ground truth: no gt row there.
+# gray images as in the real dataset; their dense ground truth (for the gt row) is sfvo_synth's
+# extension of the layout, which sequences rendered before session 31 lack.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:?usage: evaluate.sh OUT_DIR [NAME=MODEL.pt ...]}
@@ -139,7 +140,7 @@ for spec in "${sequences[@]}"; do
   read -r name layout _ <<<"$spec"
   run classic "$name" "$layout" --correspondence classic
   still "$name" "$layout"
-  [ "$layout" = kitti ] && run gt "$name" "$layout" --correspondence gt
+  run gt "$name" "$layout" --correspondence gt
   for entry in "$@"; do run "${entry%%=*}" "$name" "$layout" --correspondence model --model "${entry#*=}"; done
 done
 /usr/bin/python3 tools/results/results_table.py "$out"

@@ -2,7 +2,10 @@
 
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/timer.h"
+#include "sfvo/dataset/euroc.h"
+#include "sfvo/dataset/gt_codecs.h"
 #include "sfvo/dataset/image_io.h"
+#include "sfvo/dataset/rectification.h"
 #include "sfvo/dataset/synthetic/renderer.h"
 #include "sfvo/dataset/synthetic/scene.h"
 #include "sfvo/dataset/synthetic/sequence_setup.h"
@@ -94,6 +97,26 @@ SynthResult write_euroc_sequence(const SynthOptions& raw_options) {
   write_sensor_yaml(mav0 / "cam0" / "sensor.yaml", "VI-Sensor cam0 (MT9M034), sfvo_synth", cam0, T_BS0);
   write_sensor_yaml(mav0 / "cam1" / "sensor.yaml", "VI-Sensor cam1 (MT9M034), sfvo_synth", cam1, T_BS1);
 
+  // The dense ground truth belongs to the rectified cam0 that a loader computes from the files just
+  // written, so the rectification is computed from them rather than from the numbers above.
+  const EurocCameraInfo read0 = read_euroc_sensor_yaml((mav0 / "cam0" / "sensor.yaml").string());
+  const EurocCameraInfo read1 = read_euroc_sensor_yaml((mav0 / "cam1" / "sensor.yaml").string());
+  const StereoRectifier rectifier(read0.model, read1.model, read0.T_BS.inverse() * read1.T_BS,
+                                  (mav0 / "cam1" / "sensor.yaml").string());
+  const StereoCamera& rectified = rectifier.camera();
+  CameraModel rect_cam;
+  rect_cam.width = options.width;
+  rect_cam.height = options.height;
+  rect_cam.fx = rectified.fx;
+  rect_cam.fy = rectified.fy;
+  rect_cam.cx = rectified.cx;
+  rect_cam.cy = rectified.cy;
+  const Eigen::Isometry3d T_c0_rect = rectifier.T_raw_rect_left();
+  const fs::path dense = mav0 / "dense_ground_truth";
+  for (const char* sub : {"disparity", "flow_fw", "flow_bw", "depth"}) fs::create_directories(dense / sub);
+  write_dense_ground_truth_camera((dense / "rectified_camera.yaml").string(),
+                                  {cv::Size(options.width, options.height), rectified});
+
   const double duration_s = (options.frames - 1) / kCameraRateHz;
   const HandheldTrajectory trajectory(options.seed, Eigen::Vector3d(0.0, -1.2, 0.0), Eigen::Vector3d(1.6, 0.4, 1.4));
   const SequenceSetup setup = sequence_setup(options, duration_s);
@@ -124,6 +147,18 @@ SynthResult write_euroc_sequence(const SynthOptions& raw_options) {
       cv::Mat gray;
       cv::cvtColor(view.image, gray, cv::COLOR_BGR2GRAY);
       write_image((mav0 / (c == 0 ? "cam0" : "cam1") / "data" / name).string(), gray);
+    }
+    const RenderedView rect_view = render_view(scene, rect_cam, T_w_c0 * T_c0_rect, t, render_options);
+    write_disparity_png((dense / "disparity" / name).string(),
+                        ground_truth_disparity(rect_view, rectified.fx * rectified.baseline_m), cv::Mat());
+    write_depth_npy((dense / "depth" / (std::to_string(ns) + ".npy")).string(), rect_view.depth);
+    for (const int step : {1, -1}) {
+      if (i + step < 0 || i + step >= options.frames) continue;
+      const double t_other = (i + step) / kCameraRateHz;
+      cv::Mat flow, valid;
+      ground_truth_flow(scene, rect_cam, rect_view, t_other, trajectory.T_w_c0(t_other) * T_c0_rect, render_options,
+                        &flow, &valid);
+      write_flow_png((dense / (step > 0 ? "flow_fw" : "flow_bw") / name).string(), flow, valid);
     }
     csv0 << ns << "," << name << "\n";
     csv1 << ns << "," << name << "\n";

@@ -124,14 +124,8 @@ SynthResult write_kitti_sequence(const SynthOptions& raw_options) {
         write_image((seq_dir / sub / frame_name(i, ".png")).string(), gray);
       }
     }
-    cv::Mat disparity(left.depth.size(), CV_32FC1);
-    for (int y = 0; y < disparity.rows; ++y) {
-      for (int x = 0; x < disparity.cols; ++x) {
-        const float z = left.depth.at<float>(y, x);
-        disparity.at<float>(y, x) = z > 0.0f ? static_cast<float>(colour_b_fx / z) : 0.0f;
-      }
-    }
-    write_disparity_png((seq_dir / "disp_2" / frame_name(i, ".png")).string(), disparity, cv::Mat());
+    write_disparity_png((seq_dir / "disp_2" / frame_name(i, ".png")).string(),
+                        ground_truth_disparity(left, colour_b_fx), cv::Mat());
     write_depth_npy((seq_dir / "depth_2" / frame_name(i, ".npy")).string(), left.depth);
     cv::Mat flow, valid;
     if (i + 1 < options.frames) {

@@ -178,4 +178,15 @@ void ground_truth_flow(const Scene& scene, const CameraModel& camera, const Rend
   });
 }
 
+cv::Mat ground_truth_disparity(const RenderedView& left, double fx_times_baseline) {
+  cv::Mat disparity(left.depth.size(), CV_32FC1);
+  for (int y = 0; y < disparity.rows; ++y) {
+    for (int x = 0; x < disparity.cols; ++x) {
+      const float z = left.depth.at<float>(y, x);
+      disparity.at<float>(y, x) = z > 0.0f ? static_cast<float>(fx_times_baseline / z) : 0.0f;
+    }
+  }
+  return disparity;
+}
+
 }  // namespace sfvo::dataset::synthetic

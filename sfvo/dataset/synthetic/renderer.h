@@ -55,6 +55,10 @@ void ground_truth_flow(const Scene& scene, const CameraModel& camera, const Rend
                        double time_to_s, const Eigen::Isometry3d& T_w_c_to, const RenderOptions& options,
                        cv::Mat* flow, cv::Mat* valid);
 
+/// Exact disparity of a rendered view of the left camera of a rectified pair: fx·b / z, and 0 where
+/// the centre ray hits nothing. Shape: CV_32FC1 pixels.
+cv::Mat ground_truth_disparity(const RenderedView& left, double fx_times_baseline);
+
 /// Runs body(row) for rows [0, rows) on `threads` threads (0 = hardware concurrency).
 void parallel_rows(int rows, int threads, const std::function<void(int)>& body);
 
