@@ -296,16 +296,8 @@ DenseGroundTruth EurocSequence::dense_ground_truth(size_t i, unsigned fields) co
   if (dense_dir_.empty()) return gt;
   if (i >= size()) throw std::out_of_range(name() + ": dense ground truth of frame " + std::to_string(i) + " of " + std::to_string(size()));
   const std::string stem = fs::path(left_[i].path).stem().string();
-  auto load = [&](const char* sub, const char* ext, auto reader) -> std::optional<DenseField> {
-    const std::string path = (fs::path(dense_dir_) / sub / (stem + ext)).string();
-    if (!fs::is_regular_file(path)) return std::nullopt;
-    DenseField field = reader(path);
-    if (field.values.size() != size_) {
-      throw_input_error(path, 0, "ground truth of the image size " + std::to_string(size_.width) + "x" +
-                                     std::to_string(size_.height),
-                        std::to_string(field.values.cols) + "x" + std::to_string(field.values.rows));
-    }
-    return field;
+  auto load = [&](const char* sub, const char* ext, auto reader) {
+    return read_field_if_present((fs::path(dense_dir_) / sub / (stem + ext)).string(), size_, reader);
   };
   if (fields & DenseGroundTruth::kDisparity) gt.disparity = load("disparity", ".png", read_disparity_png);
   if (fields & DenseGroundTruth::kFlowForward) gt.flow_fw = load("flow_fw", ".png", read_flow_png);

@@ -186,4 +186,16 @@ DenseField read_depth(const std::string& path) {
   return field;
 }
 
+std::optional<DenseField> read_field_if_present(const std::string& path, const cv::Size& image_size,
+                                                DenseField (*reader)(const std::string&)) {
+  if (!std::filesystem::is_regular_file(path)) return std::nullopt;
+  DenseField field = reader(path);
+  if (field.values.size() != image_size) {
+    throw_input_error(path, 0, "ground truth of the image size " + std::to_string(image_size.width) + "x" +
+                                   std::to_string(image_size.height),
+                      std::to_string(field.values.cols) + "x" + std::to_string(field.values.rows));
+  }
+  return field;
+}
+
 }  // namespace sfvo::dataset

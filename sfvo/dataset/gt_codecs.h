@@ -2,6 +2,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
 
 namespace sfvo::dataset {
@@ -36,5 +37,11 @@ void write_depth_npy(const std::string& path, const cv::Mat& depth);
 /// Reads depth from a float32/float64 .npy [H, W] or a PFM (one channel); valid = finite and > 0.
 /// Throws InputError naming the file for any other shape or dtype.
 DenseField read_depth(const std::string& path);
+
+/// A sequence's ground-truth file for one frame, read with `reader` (one of the above) when it
+/// exists: nullopt when there is none (datasets lack some fields for some frames), InputError
+/// naming the file when it is not of the sequence's image size.
+std::optional<DenseField> read_field_if_present(const std::string& path, const cv::Size& image_size,
+                                                DenseField (*reader)(const std::string&));
 
 }  // namespace sfvo::dataset

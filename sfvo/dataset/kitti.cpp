@@ -190,16 +190,8 @@ DenseGroundTruth KittiSequence::dense_ground_truth(size_t i, unsigned fields) co
   // The synthetic ground truth belongs to cam2, so the gray pair has none.
   if (which_ != KittiCamera::kColor) return gt;
   const fs::path dir(sequence_dir_);
-  auto load = [&](const char* sub, const char* ext, auto reader) -> std::optional<DenseField> {
-    const std::string path = frame_file(dir / sub, i, ext);
-    if (!fs::is_regular_file(path)) return std::nullopt;
-    DenseField field = reader(path);
-    if (field.values.size() != size_) {
-      throw_input_error(path, 0, "ground truth of the image size " + std::to_string(size_.width) + "x" +
-                                     std::to_string(size_.height),
-                        std::to_string(field.values.cols) + "x" + std::to_string(field.values.rows));
-    }
-    return field;
+  auto load = [&](const char* sub, const char* ext, auto reader) {
+    return read_field_if_present(frame_file(dir / sub, i, ext), size_, reader);
   };
   if (fields & DenseGroundTruth::kDisparity) gt.disparity = load("disp_2", ".png", read_disparity_png);
   if (fields & DenseGroundTruth::kFlowForward) gt.flow_fw = load("flow_fw", ".png", read_flow_png);

@@ -94,4 +94,22 @@ FlowCheck check_ground_truth_flow(const dataset::StereoSequence& seq, size_t i, 
   return out;
 }
 
+DisparityCheck check_ground_truth_disparity(const dataset::StereoSequence& seq, size_t i) {
+  const auto gt = seq.dense_ground_truth(i);
+  REQUIRE(gt.disparity);
+  REQUIRE(gt.depth);
+  const double fxb = seq.camera().fx * seq.camera().baseline_m;
+  DisparityCheck out;
+  for (int y = 0; y < gt.depth->values.rows; ++y) {
+    for (int x = 0; x < gt.depth->values.cols; ++x) {
+      ++out.total;
+      if (!gt.disparity->valid.at<uint8_t>(y, x)) continue;
+      ++out.valid;
+      const double expected = fxb / gt.depth->values.at<float>(y, x);
+      out.max_error = std::max(out.max_error, std::abs(gt.disparity->values.at<float>(y, x) - expected));
+    }
+  }
+  return out;
+}
+
 }  // namespace sfvo::test

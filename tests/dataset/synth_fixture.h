@@ -33,4 +33,14 @@ struct FlowCheck {
 /// Requires (Catch2) frame i's depth and the flow in the given direction.
 FlowCheck check_ground_truth_flow(const dataset::StereoSequence& seq, size_t i, bool forward);
 
+/// A sequence's stored disparity of frame i against fx·b / depth of its camera.
+struct DisparityCheck {
+  double max_error = 0.0;  // px, over the valid pixels
+  long valid = 0;
+  long total = 0;
+};
+
+/// Requires (Catch2) frame i's disparity and depth.
+DisparityCheck check_ground_truth_disparity(const dataset::StereoSequence& seq, size_t i);
+
 }  // namespace sfvo::test

@@ -18,24 +18,11 @@ using sfvo::dataset::KittiSequence;
 TEST_CASE("synthetic KITTI disparity equals fx times baseline over depth", "[dataset][synthetic]") {
   const auto& tiny = sfvo::test::tiny_kitti();
   const KittiSequence seq(tiny.root, "00", KittiCamera::kColor);
-  const double fxb = seq.camera().fx * seq.camera().baseline_m;
   for (size_t i = 0; i < seq.size(); ++i) {
-    const auto gt = seq.dense_ground_truth(i);
-    REQUIRE(gt.disparity);
-    REQUIRE(gt.depth);
-    long valid = 0;
-    double max_error = 0.0;
-    for (int y = 0; y < gt.depth->values.rows; ++y) {
-      for (int x = 0; x < gt.depth->values.cols; ++x) {
-        if (!gt.disparity->valid.at<uint8_t>(y, x)) continue;
-        ++valid;
-        const double expected = fxb / gt.depth->values.at<float>(y, x);
-        max_error = std::max(max_error, std::abs(gt.disparity->values.at<float>(y, x) - expected));
-      }
-    }
+    const auto check = sfvo::test::check_ground_truth_disparity(seq, i);
     // Every ray hits a surface (the backdrop encloses the street); the PNG stores 1/256 px steps.
-    CHECK(valid == static_cast<long>(gt.depth->values.total()));
-    CHECK(max_error <= 0.5 / 256.0 + 1e-4);
+    CHECK(check.valid == check.total);
+    CHECK(check.max_error <= 0.5 / 256.0 + 1e-4);
   }
 }
 
