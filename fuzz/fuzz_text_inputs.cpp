@@ -54,12 +54,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         sfvo::config::validate(sfvo::config::parse_experiment_config(resolved, "--set"), "--set");
         break;
       }
-      case 15: sfvo::dataset::read_dense_ground_truth_camera(write_input("rectified_camera.yaml", data, size)); break;
       case 14: {  // a resumed run's train_log.jsonl, whose kept lines are parsed back
         const auto path = write_input("train_log.jsonl", data, size);
         sfvo::training::TrainingLog(path, 1 << 20);
         break;
       }
+      case 15: sfvo::dataset::read_dense_ground_truth_camera(write_input("rectified_camera.yaml", data, size)); break;
     }
   } catch (const sfvo::InputError&) {
   }

@@ -62,6 +62,14 @@ double number(const YAML::Node& parent, const std::string& key, const std::strin
   return v;
 }
 
+// The `resolution` entry's two numbers as an image size, within what an image can have.
+cv::Size image_size(const std::vector<double>& resolution, const YAML::Node& root, const std::string& path) {
+  if (!(resolution[0] >= 1 && resolution[1] >= 1 && resolution[0] <= 65536 && resolution[1] <= 65536)) {
+    throw_input_error(path, line_of(root["resolution"]), "a positive resolution", std::to_string(resolution[0]));
+  }
+  return cv::Size(static_cast<int>(resolution[0]), static_cast<int>(resolution[1]));
+}
+
 std::string text(const YAML::Node& parent, const std::string& key, const std::string& path) {
   const YAML::Node node = require(parent, key, path);
   if (!node.IsScalar()) throw_input_error(path, line_of(node), "a string for " + key, "a list or map");
@@ -98,10 +106,7 @@ EurocCameraInfo camera_info(const YAML::Node& root, const std::string& path) {
   if (!(intrinsics[0] > 0.0 && intrinsics[1] > 0.0)) {
     throw_input_error(path, line_of(root["intrinsics"]), "positive fu, fv", std::to_string(intrinsics[0]));
   }
-  if (!(resolution[0] >= 1 && resolution[1] >= 1 && resolution[0] <= 65536 && resolution[1] <= 65536)) {
-    throw_input_error(path, line_of(root["resolution"]), "a positive resolution", std::to_string(resolution[0]));
-  }
-  info.model.size = cv::Size(static_cast<int>(resolution[0]), static_cast<int>(resolution[1]));
+  info.model.size = image_size(resolution, root, path);
   info.model.fx = intrinsics[0];
   info.model.fy = intrinsics[1];
   info.model.cx = intrinsics[2];
@@ -175,16 +180,14 @@ DenseGroundTruthCamera read_dense_ground_truth_camera(const std::string& path) {
     const auto resolution = numbers(root, "resolution", 2, path);
     const auto intrinsics = numbers(root, "intrinsics", 4, path);
     const double baseline = number(root, "baseline_m", path);
-    if (!(resolution[0] >= 1 && resolution[1] >= 1 && resolution[0] <= 65536 && resolution[1] <= 65536)) {
-      throw_input_error(path, line_of(root["resolution"]), "a positive resolution", std::to_string(resolution[0]));
-    }
+    const cv::Size size = image_size(resolution, root, path);
     if (!(intrinsics[0] > 0.0 && intrinsics[1] > 0.0 && baseline > 0.0)) {
       throw_input_error(path, line_of(root["intrinsics"]), "positive fx, fy and baseline_m",
                         std::to_string(intrinsics[0]) + ", " + std::to_string(intrinsics[1]) + ", " +
                             std::to_string(baseline));
     }
     DenseGroundTruthCamera out;
-    out.size = cv::Size(static_cast<int>(resolution[0]), static_cast<int>(resolution[1]));
+    out.size = size;
     out.camera.fx = intrinsics[0];
     out.camera.fy = intrinsics[1];
     out.camera.cx = intrinsics[2];

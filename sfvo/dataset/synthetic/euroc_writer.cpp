@@ -105,8 +105,8 @@ SynthResult write_euroc_sequence(const SynthOptions& raw_options) {
                                   (mav0 / "cam1" / "sensor.yaml").string());
   const StereoCamera& rectified = rectifier.camera();
   CameraModel rect_cam;
-  rect_cam.width = options.width;
-  rect_cam.height = options.height;
+  rect_cam.width = read0.model.size.width;
+  rect_cam.height = read0.model.size.height;
   rect_cam.fx = rectified.fx;
   rect_cam.fy = rectified.fy;
   rect_cam.cx = rectified.cx;
@@ -115,7 +115,7 @@ SynthResult write_euroc_sequence(const SynthOptions& raw_options) {
   const fs::path dense = mav0 / "dense_ground_truth";
   for (const char* sub : {"disparity", "flow_fw", "flow_bw", "depth"}) fs::create_directories(dense / sub);
   write_dense_ground_truth_camera((dense / "rectified_camera.yaml").string(),
-                                  {cv::Size(options.width, options.height), rectified});
+                                  {read0.model.size, rectified});
 
   const double duration_s = (options.frames - 1) / kCameraRateHz;
   const HandheldTrajectory trajectory(options.seed, Eigen::Vector3d(0.0, -1.2, 0.0), Eigen::Vector3d(1.6, 0.4, 1.4));
