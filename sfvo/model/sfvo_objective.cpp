@@ -220,11 +220,16 @@ loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const 
   loss::LossTerms terms;
   auto term = [&](const char* name, const torch::Tensor& prediction, const torch::Tensor& field, const torch::Tensor& valid) {
     const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
-    terms.add(name, weight * loss::end_point_error(prediction, target.values, target.valid));
+    terms.add(std::string("epe/") + name, weight * loss::end_point_error(prediction, target.values, target.valid));
+    // The error a zero field would score (the mean length of the target): whether a small error
+    // is a measured one shows only beside it, e.g. on slow EuRoC-like motion, where the flow at
+    // 1/8 is a fraction of a pixel.
+    terms.record(std::string("epe_zero/") + name,
+                 loss::end_point_error(torch::zeros_like(target.values), target.values, target.valid).detach());
   };
-  term("epe/stereo_t", output.disparity_t, targets.disparity, targets.disparity_valid);
-  term("epe/flow_fwd", output.flow_forward, targets.flow_forward, targets.flow_forward_valid);
-  term("epe/flow_bwd", output.flow_backward, targets.flow_backward, targets.flow_backward_valid);
+  term("stereo_t", output.disparity_t, targets.disparity, targets.disparity_valid);
+  term("flow_fwd", output.flow_forward, targets.flow_forward, targets.flow_forward_valid);
+  term("flow_bwd", output.flow_backward, targets.flow_backward, targets.flow_backward_valid);
   return terms;
 }
 

@@ -68,7 +68,9 @@ struct DenseTargets {
 };
 
 /// λ_epe · (EPE(disparity_t) + EPE(flow_fwd) + EPE(flow_bwd)) at the network's 1/8 grid, terms
-/// "epe/stereo_t", "epe/flow_fwd", "epe/flow_bwd" (loss::reduce_field brings the targets to 1/8).
+/// "epe/stereo_t", "epe/flow_fwd", "epe/flow_bwd" (loss::reduce_field brings the targets to 1/8),
+/// and, recorded beside them but not in total, "epe_zero/<same>": the unweighted error of a zero
+/// field, i.e. the targets' mean length.
 loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight);
 
 /// supervised_loss or self_supervised_loss by options.supervision (T_next_cur unused for kSelf),

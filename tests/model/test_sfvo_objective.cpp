@@ -128,6 +128,11 @@ TEST_CASE("correspondence supervision adds lambda times the end-point errors at 
   CHECK(terms.term("epe/flow_fwd").item<double>() == Approx(0.5));
   CHECK(terms.term("epe/flow_bwd").item<double>() == Approx(1.5));
   CHECK(terms.total.item<double>() == Approx(2.0));
+  // The zero-field references: the targets' mean length, unweighted and outside the total.
+  CHECK(terms.term("epe_zero/stereo_t").item<double>() == Approx(1.5));
+  CHECK(terms.term("epe_zero/flow_fwd").item<double>() == Approx(2.0));
+  CHECK(terms.term("epe_zero/flow_bwd").item<double>() == Approx(3.0));
+  CHECK_FALSE(terms.term("epe_zero/flow_fwd").requires_grad());
 
   sfvo::model::ObjectiveOptions options;
   options.supervision = sfvo::model::Supervision::kSelf;
