@@ -37,7 +37,7 @@ if(NOT SFVO_WITHOUT_OPENCV)
   add_subdirectory(pipeline)
   add_subdirectory(experiment)
   add_subdirectory(deploy)
-  set(_sfvo_programs sfvo_bench sfvo_check_data sfvo_confidence_maps sfvo_convergence sfvo_eval sfvo_export
+  set(_sfvo_programs sfvo_bench sfvo_check_data sfvo_confidence_maps sfvo_convergence sfvo_correspondence_error sfvo_eval sfvo_export
       sfvo_infer sfvo_match sfvo_pnp_demo sfvo_strip_checkpoint sfvo_synth sfvo_train)
   set(_sfvo_program_files)
   foreach(_program IN LISTS _sfvo_programs)

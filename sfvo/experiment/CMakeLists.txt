@@ -9,5 +9,6 @@ sfvo_add_library(sfvo_experiment
     reduced_ground_truth.cpp
     confidence_study.cpp
     convergence_study.cpp
+    correspondence_error_study.cpp
   DEPS sfvo::deploy sfvo::config sfvo::training sfvo::pipeline sfvo::model sfvo::dataset sfvo::eval sfvo::core)
 add_library(sfvo::experiment ALIAS sfvo_experiment)

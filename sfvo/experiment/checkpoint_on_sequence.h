@@ -20,9 +20,11 @@ struct CheckpointOnSequence {
 
 /// Throws InputError naming the checkpoint or the sequence when either cannot be read.
 /// `dense_ground_truth`: also load the sequence's disparity and flow (sfvo_synth data).
-/// `solver_iterations` > 0 overrides the checkpoint's K.
+/// `solver_iterations` > 0 overrides the checkpoint's K; `height` and `width` > 0 the input size
+/// (multiples of the network's size divisor; the trained size otherwise).
 CheckpointOnSequence open_checkpoint_on_sequence(const std::string& checkpoint, const std::string& dataset_kind,
                                                  const std::string& root, const std::string& sequence,
-                                                 bool dense_ground_truth, int solver_iterations = 0);
+                                                 bool dense_ground_truth, int solver_iterations = 0,
+                                                 int64_t height = 0, int64_t width = 0);
 
 }  // namespace sfvo::experiment

@@ -6,6 +6,7 @@ sfvo_add_test(test_experiment
     test_eighth_targets.cpp
     test_confidence_study.cpp
     test_convergence_study.cpp
+    test_correspondence_error_study.cpp
     ../dataset/synth_fixture.cpp
     ../model/sfvo_test_scene.cpp
   DEPS sfvo::experiment sfvo::config sfvo::dataset sfvo::model nlohmann_json::nlohmann_json)

@@ -1,0 +1,70 @@
+#include "sfvo/experiment/correspondence_error_study.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sfvo/core/error.h"
+#include "sfvo/experiment/sfvo_task.h"
+#include "sfvo/model/sfvo_objective.h"
+
+namespace sfvo::experiment {
+namespace {
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+double mean(const std::vector<double>& values) {
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  return sum / static_cast<double>(values.size());
+}
+
+}  // namespace
+
+CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, const dataset::StereoPairDataset& pairs,
+                                                    size_t count, const std::string& sequence_name) {
+  count = count == 0 ? pairs.size() : std::min(count, pairs.size());
+  if (count == 0) throw InputError(sequence_name + ": expected at least one frame pair, got none");
+  const char* names[] = {"stereo_t", "flow_fwd", "flow_bwd"};
+  std::vector<double> errors[3], zero[3];
+  CorrespondenceErrorStudy study;
+  study.sequence = sequence_name;
+  study.pairs = count;
+  torch::NoGradGuard no_grad;
+  for (size_t k = 0; k < count; ++k) {
+    const auto batch = dataset::collate({pairs.get(k, 0)});
+    if (!batch.disparity.defined() || !batch.flow_fw.defined() || !batch.flow_bw.defined()) {
+      throw InputError(sequence_name + ": pair " + std::to_string(k) +
+                       " has no dense ground truth (disparity and flow both ways; sfvo_synth data has it)");
+    }
+    study.height = batch.left.size(2);
+    study.width = batch.left.size(3);
+    auto inputs = network_inputs(batch);
+    inputs.solve = false;
+    const auto out = network->forward(inputs);
+    const model::DenseTargets targets{batch.disparity, batch.disparity_valid, batch.flow_fw,
+                                      batch.flow_fw_valid, batch.flow_bw,     batch.flow_bw_valid};
+    const auto terms = model::correspondence_supervision_loss(out, targets, 1.0);
+    for (int f = 0; f < 3; ++f) {
+      errors[f].push_back(terms.term(std::string("epe/") + names[f]).item<double>());
+      zero[f].push_back(terms.term(std::string("epe_zero/") + names[f]).item<double>());
+    }
+  }
+  for (int f = 0; f < 3; ++f) {
+    FieldError e;
+    e.field = names[f];
+    e.mean = mean(errors[f]);
+    e.median = median(errors[f]);
+    e.zero_mean = mean(zero[f]);
+    e.zero_median = median(zero[f]);
+    size_t below = 0;
+    for (size_t k = 0; k < count; ++k) below += errors[f][k] < zero[f][k] ? 1 : 0;
+    e.beats_zero_share = static_cast<double>(below) / static_cast<double>(count);
+    study.fields.push_back(e);
+  }
+  return study;
+}
+
+}  // namespace sfvo::experiment

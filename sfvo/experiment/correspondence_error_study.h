@@ -1,0 +1,38 @@
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "sfvo/dataset/samples.h"
+#include "sfvo/model/sfvo_network.h"
+
+namespace sfvo::experiment {
+
+/// One field's end-point error at the network's 1/8 grid over a sequence's pairs, beside the error
+/// a zero field would score there (the ground truth's mean length): on slow motion, such as
+/// EuRoC-like sequences at a reduced size, the flow at 1/8 is a fraction of a pixel, and an error
+/// that looks small can be no better than predicting no motion at all.
+struct FieldError {
+  std::string field;                 ///< "stereo_t", "flow_fwd" or "flow_bwd"
+  double mean = 0.0, median = 0.0;   ///< of the per-pair mean errors, pixels at 1/8
+  double zero_mean = 0.0, zero_median = 0.0;
+  double beats_zero_share = 0.0;     ///< pairs whose error is below their zero-field error
+};
+
+struct CorrespondenceErrorStudy {
+  std::string sequence;
+  size_t pairs = 0;
+  int64_t height = 0, width = 0;  ///< the input size the network ran at
+  std::vector<FieldError> fields;  ///< stereo_t, flow_fwd, flow_bwd
+};
+
+/// Runs `network` on the first `count` pairs of `pairs` (0: all) and measures its disparity and
+/// both flows against the pairs' dense ground truth, with the same end-point error that
+/// loss.correspondence_supervision_weight trains (model::correspondence_supervision_loss).
+/// Throws InputError naming `sequence_name` when a pair has no dense ground truth (only sfvo_synth
+/// data has it) or there are no pairs.
+CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, const dataset::StereoPairDataset& pairs,
+                                                    size_t count, const std::string& sequence_name);
+
+}  // namespace sfvo::experiment

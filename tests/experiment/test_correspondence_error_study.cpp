@@ -1,0 +1,87 @@
+// The correspondence study behind sfvo_correspondence_error: a network's disparity and flow
+// against a synthetic sequence's dense ground truth, beside a zero field's error.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "sfvo/core/error.h"
+#include "sfvo/experiment/checkpoint_on_sequence.h"
+#include "sfvo/experiment/correspondence_error_study.h"
+#include "sfvo/loss/flow_supervision.h"
+#include "tests/dataset/synth_fixture.h"
+#include "tests/model/sfvo_test_scene.h"
+
+using namespace sfvo;
+
+namespace {
+
+// The mean length of a pair's ground-truth field at 1/8 over its valid cells, computed here from
+// the sample: what the study's zero-field error must be.
+double mean_reduced_length(const torch::Tensor& field, const torch::Tensor& valid) {
+  const auto reduced = loss::reduce_field(field.unsqueeze(0), valid.unsqueeze(0), 8);
+  const auto length = reduced.values.norm(2, 1, /*keepdim=*/true);
+  return length.masked_select(reduced.valid).mean().item<double>();
+}
+
+}  // namespace
+
+TEST_CASE("the correspondence study measures the shipped model's disparity against a zero field's error",
+          "[experiment][correspondence]") {
+  const auto opened = experiment::open_checkpoint_on_sequence(SFVO_SHIPPED_MODEL, "kitti-color",
+                                                              sfvo::test::tiny_kitti().root, "00",
+                                                              /*dense_ground_truth=*/true);
+  const auto study = experiment::study_correspondence_error(opened.network, *opened.pairs, 0, "kitti/00");
+  CHECK(study.pairs == 5);
+  CHECK(study.width == opened.width);
+  CHECK(study.height == opened.height);
+  REQUIRE(study.fields.size() == 3);
+  CHECK(study.fields[0].field == "stereo_t");
+  CHECK(study.fields[1].field == "flow_fwd");
+  CHECK(study.fields[2].field == "flow_bwd");
+  for (const auto& f : study.fields) {
+    CAPTURE(f.field, f.mean, f.median, f.zero_mean, f.zero_median, f.beats_zero_share);
+    CHECK(std::isfinite(f.mean));
+    CHECK(f.beats_zero_share >= 0.0);
+    CHECK(f.beats_zero_share <= 1.0);
+  }
+  // Measured: 0.55 px at 1/8 against 1.26 for zero disparity, on every pair. (On this 160x96
+  // sequence, upsampled to the trained 640x192, the flow is no better than zero: 0.72 against 0.67.)
+  CHECK(study.fields[0].mean < 0.6 * study.fields[0].zero_mean);
+  CHECK(study.fields[0].beats_zero_share == 1.0);
+
+  // The zero-field error of one pair is its ground truth's mean length at 1/8.
+  const auto one = experiment::study_correspondence_error(opened.network, *opened.pairs, 1, "kitti/00");
+  const auto sample = opened.pairs->get(0, 0);
+  CHECK(one.fields[0].zero_mean == Approx(mean_reduced_length(sample.disparity, sample.disparity_valid)).epsilon(1e-4));
+  CHECK(one.fields[1].zero_mean == Approx(mean_reduced_length(sample.flow_fw, sample.flow_fw_valid)).epsilon(1e-4));
+  CHECK(one.fields[2].zero_mean == Approx(mean_reduced_length(sample.flow_bw, sample.flow_bw_valid)).epsilon(1e-4));
+  CHECK(one.fields[1].zero_mean > 0.3);  // the motion is there to measure
+
+  // A random network on the same pairs: its disparity is far off the shipped model's.
+  torch::manual_seed(0);
+  model::SfvoNetwork untrained(sfvo::test::tiny_network_options(), PnpOptions{});
+  untrained->eval();
+  const auto floor = experiment::study_correspondence_error(untrained, *opened.pairs, 0, "kitti/00");
+  CAPTURE(floor.fields[0].mean);
+  CHECK(floor.fields[0].mean > 1.5 * study.fields[0].mean);
+}
+
+TEST_CASE("the correspondence study refuses pairs without dense ground truth and sizes off the grid",
+          "[experiment][correspondence]") {
+  const auto opened = experiment::open_checkpoint_on_sequence(SFVO_SHIPPED_MODEL, "kitti-color",
+                                                              sfvo::test::tiny_kitti().root, "00",
+                                                              /*dense_ground_truth=*/false);
+  CHECK_THROWS_WITH(experiment::study_correspondence_error(opened.network, *opened.pairs, 2, "kitti/00"),
+                    Catch::Contains("kitti/00: pair 0 has no dense ground truth"));
+  const auto divisor = std::to_string(opened.network->options().size_divisor());
+  CHECK_THROWS_WITH(experiment::open_checkpoint_on_sequence(SFVO_SHIPPED_MODEL, "kitti-color",
+                                                            sfvo::test::tiny_kitti().root, "00", true, 0, 100, 160),
+                    Catch::Contains("expected an input size of positive multiples of " + divisor + ", got 160x100"));
+  const auto resized = experiment::open_checkpoint_on_sequence(SFVO_SHIPPED_MODEL, "kitti-color",
+                                                               sfvo::test::tiny_kitti().root, "00", true, 0, 96, 160);
+  const auto study = experiment::study_correspondence_error(resized.network, *resized.pairs, 1, "kitti/00");
+  CHECK(study.width == 160);
+  CHECK(study.height == 96);
+  CHECK(study.pairs == 1);
+}
