@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "sfvo/core/error.h"
 #include "sfvo/experiment/sfvo_task.h"
+#include "sfvo/loss/flow_supervision.h"
 #include "sfvo/model/sfvo_objective.h"
 
 namespace sfvo::experiment {
@@ -21,6 +23,19 @@ double mean(const std::vector<double>& values) {
   return sum / static_cast<double>(values.size());
 }
 
+// The error of `prediction` and of a zero field against `target` at the prediction's grid, each
+// cell weighted by `weight` [1, 1, h, w] where the target is valid.
+std::pair<double, double> weighted_errors(const torch::Tensor& prediction, const torch::Tensor& field,
+                                          const torch::Tensor& valid, const torch::Tensor& weight) {
+  const int64_t factor = field.size(2) / prediction.size(2);
+  const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
+  const auto w = weight * target.valid.to(weight.scalar_type());
+  const auto mass = w.sum().clamp_min(1e-12);
+  const auto error = (prediction - target.values).norm(2, 1, /*keepdim=*/true);
+  const auto zero = target.values.norm(2, 1, /*keepdim=*/true);
+  return {((w * error).sum() / mass).item<double>(), ((w * zero).sum() / mass).item<double>()};
+}
+
 }  // namespace
 
 CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, const dataset::StereoPairDataset& pairs,
@@ -28,7 +43,7 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
   count = count == 0 ? pairs.size() : std::min(count, pairs.size());
   if (count == 0) throw InputError(sequence_name + ": expected at least one frame pair, got none");
   const char* names[] = {"stereo_t", "flow_fwd", "flow_bwd"};
-  std::vector<double> errors[3], zero[3];
+  std::vector<double> errors[3], zero[3], weighted[3], weighted_zero[3];
   CorrespondenceErrorStudy study;
   study.sequence = sequence_name;
   study.pairs = count;
@@ -47,9 +62,21 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     const model::DenseTargets targets{batch.disparity, batch.disparity_valid, batch.flow_fw,
                                       batch.flow_fw_valid, batch.flow_bw,     batch.flow_bw_valid};
     const auto terms = model::correspondence_supervision_loss(out, targets, 1.0);
+    const auto& maps = out.confidence;
+    const bool decoupled = maps.translation_forward.defined();
+    const torch::Tensor weights[3] = {decoupled ? maps.translation_forward : maps.rotation_forward,
+                                      decoupled ? maps.translation_forward : maps.rotation_forward,
+                                      decoupled ? maps.translation_backward : maps.rotation_backward};
+    const torch::Tensor* predictions[3] = {&out.disparity_t, &out.flow_forward, &out.flow_backward};
+    const torch::Tensor* fields[3][2] = {{&batch.disparity, &batch.disparity_valid},
+                                         {&batch.flow_fw, &batch.flow_fw_valid},
+                                         {&batch.flow_bw, &batch.flow_bw_valid}};
     for (int f = 0; f < 3; ++f) {
       errors[f].push_back(terms.term(std::string("epe/") + names[f]).item<double>());
       zero[f].push_back(terms.term(std::string("epe_zero/") + names[f]).item<double>());
+      const auto [w, w_zero] = weighted_errors(*predictions[f], *fields[f][0], *fields[f][1], weights[f]);
+      weighted[f].push_back(w);
+      weighted_zero[f].push_back(w_zero);
     }
   }
   for (int f = 0; f < 3; ++f) {
@@ -62,6 +89,8 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     size_t below = 0;
     for (size_t k = 0; k < count; ++k) below += errors[f][k] < zero[f][k] ? 1 : 0;
     e.beats_zero_share = static_cast<double>(below) / static_cast<double>(count);
+    e.weighted_mean = mean(weighted[f]);
+    e.weighted_zero_mean = mean(weighted_zero[f]);
     study.fields.push_back(e);
   }
   return study;

@@ -18,6 +18,10 @@ struct FieldError {
   double mean = 0.0, median = 0.0;   ///< of the per-pair mean errors, pixels at 1/8
   double zero_mean = 0.0, zero_median = 0.0;
   double beats_zero_share = 0.0;     ///< pairs whose error is below their zero-field error
+  /// Both errors again, each cell weighted by the confidence head's translation weight of its
+  /// direction (forward for stereo_t; the rotation weight of a coupled head), mean over the pairs:
+  /// the error of the cells the solver listens to, which a plain mean can hide.
+  double weighted_mean = 0.0, weighted_zero_mean = 0.0;
 };
 
 struct CorrespondenceErrorStudy {

@@ -40,8 +40,11 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   CHECK(study.fields[1].field == "flow_fwd");
   CHECK(study.fields[2].field == "flow_bwd");
   for (const auto& f : study.fields) {
-    CAPTURE(f.field, f.mean, f.median, f.zero_mean, f.zero_median, f.beats_zero_share);
+    CAPTURE(f.field, f.mean, f.median, f.zero_mean, f.zero_median, f.beats_zero_share, f.weighted_mean,
+            f.weighted_zero_mean);
     CHECK(std::isfinite(f.mean));
+    CHECK(std::isfinite(f.weighted_mean));
+    CHECK(f.weighted_zero_mean > 0.0);
     CHECK(f.beats_zero_share >= 0.0);
     CHECK(f.beats_zero_share <= 1.0);
   }
@@ -49,6 +52,12 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   // sequence, upsampled to the trained 640x192, the flow is no better than zero: 0.72 against 0.67.)
   CHECK(study.fields[0].mean < 0.6 * study.fields[0].zero_mean);
   CHECK(study.fields[0].beats_zero_share == 1.0);
+  // Weighted by the head's translation weights, which favour near points (large disparity, large
+  // flow): 2.67 px of disparity against 1.26 unweighted, and there the forward flow does beat zero
+  // (0.81 against 0.96).
+  CHECK(study.fields[0].weighted_zero_mean > 1.5 * study.fields[0].zero_mean);
+  CHECK(study.fields[1].weighted_zero_mean > study.fields[1].zero_mean);
+  CHECK(study.fields[1].weighted_mean < study.fields[1].weighted_zero_mean);
 
   // The zero-field error of one pair is its ground truth's mean length at 1/8.
   const auto one = experiment::study_correspondence_error(opened.network, *opened.pairs, 1, "kitti/00");
