@@ -28,8 +28,11 @@ if [ -f "$output_dir/checkpoint.pt" ]; then
   sha256sum "$output_dir/checkpoint.pt" >"$output_dir/checkpoint.sha256"
   split -b 6M "$output_dir/checkpoint.pt" "$out/checkpoint.pt.part-"
 fi
+# The build's log and the card's name go in the tar too: with them beside the six pieces and the
+# tar, a call that built first had nine files, and the tar did not come back (session 32).
 mkdir -p "$output_dir"
 mv "$out/train_stdout.txt" "$output_dir/train_stdout.txt"
+for f in build_stage.txt gpu.txt; do [ -f "$out/$f" ] && mv "$out/$f" "$output_dir/$f"; done
 tar -C "$output_dir" -cf "$out/run_files.tar" --ignore-failed-read \
-  train_log.jsonl config.json loss.png train_stdout.txt checkpoint.sha256 2>/dev/null || true
+  train_log.jsonl config.json loss.png train_stdout.txt checkpoint.sha256 build_stage.txt gpu.txt 2>/dev/null || true
 ls -la "$out"
