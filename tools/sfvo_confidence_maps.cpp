@@ -15,17 +15,13 @@
 #include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/eval/line_chart.h"
-#include "sfvo/experiment/checkpoint_on_sequence.h"
 #include "sfvo/experiment/confidence_study.h"
+#include "tools/checkpoint_on_sequence_cli.h"
 
 int main(int argc, char** argv) {
   cxxopts::Options cli("sfvo_confidence_maps", "What the confidence head weighs: near/far and moving/static");
+  sfvo::tools::add_checkpoint_on_sequence_options(cli, "a dataset kind with dense ground truth (sfvo_synth: kitti-color)");
   cli.add_options()
-      ("checkpoint", "SFVO training checkpoint", cxxopts::value<std::string>())
-      ("dataset", "a dataset kind with dense ground truth (sfvo_synth: kitti-color)",
-       cxxopts::value<std::string>()->default_value("kitti-color"))
-      ("root", "dataset root", cxxopts::value<std::string>())
-      ("sequence", "sequence name", cxxopts::value<std::string>()->default_value("00"))
       ("pairs", "frame pairs measured", cxxopts::value<size_t>()->default_value("40"))
       ("frame", "the pair drawn", cxxopts::value<size_t>()->default_value("0"))
       ("plot", "PNG of the drawn pair", cxxopts::value<std::string>())
@@ -37,12 +33,7 @@ int main(int argc, char** argv) {
       std::printf("%s\n", cli.help().c_str());
       return 0;
     }
-    if (!args.count("checkpoint") || !args.count("root")) {
-      throw sfvo::InputError("usage: expected --checkpoint CKPT --root DIR (see --help)");
-    }
-    const auto opened = sfvo::experiment::open_checkpoint_on_sequence(
-        args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),
-        args["sequence"].as<std::string>(), /*dense_ground_truth=*/true);
+    const auto opened = sfvo::tools::open_checkpoint_on_sequence(args, /*dense_ground_truth=*/true);
     const size_t drawn = args["frame"].as<size_t>();
     cv::Mat drawing;
     const auto study = sfvo::experiment::study_confidence(opened.network, *opened.pairs, args["pairs"].as<size_t>(),

@@ -14,16 +14,13 @@
 #include "sfvo/core/cli_main.h"
 #include "sfvo/core/error.h"
 #include "sfvo/eval/line_chart.h"
-#include "sfvo/experiment/checkpoint_on_sequence.h"
 #include "sfvo/experiment/convergence_study.h"
+#include "tools/checkpoint_on_sequence_cli.h"
 
 int main(int argc, char** argv) {
   cxxopts::Options cli("sfvo_convergence", "PnP error against solver iterations, from identity and warm-started");
+  sfvo::tools::add_checkpoint_on_sequence_options(cli, "kitti, kitti-color, kitti-gray, euroc or rig");
   cli.add_options()
-      ("checkpoint", "SFVO training checkpoint", cxxopts::value<std::string>())
-      ("dataset", "kitti, kitti-color, kitti-gray, euroc or rig", cxxopts::value<std::string>()->default_value("kitti-color"))
-      ("root", "dataset root", cxxopts::value<std::string>())
-      ("sequence", "sequence name", cxxopts::value<std::string>()->default_value("00"))
       ("pairs", "frame pairs to use (0: all)", cxxopts::value<size_t>()->default_value("60"))
       ("iterations", "iterations K to run", cxxopts::value<int>()->default_value("30"))
       ("oracle", "=both, =flow or =disparity: replace the network's flow, disparity or both by the ground truth (reduced to 1/8) and solve "
@@ -38,16 +35,11 @@ int main(int argc, char** argv) {
       std::printf("%s\n", cli.help().c_str());
       return 0;
     }
-    if (!args.count("checkpoint") || !args.count("root")) {
-      throw sfvo::InputError("usage: expected --checkpoint CKPT --root DIR (see --help)");
-    }
     const int K = args["iterations"].as<int>();
     const bool oracle = args.count("oracle") > 0;
     const auto oracle_fields = sfvo::experiment::parse_oracle_fields(oracle ? args["oracle"].as<std::string>() : "both");
     if (K < 1 || K > 1000) throw sfvo::InputError("--iterations: expected 1..1000, got " + std::to_string(K));
-    const auto opened = sfvo::experiment::open_checkpoint_on_sequence(
-        args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),
-        args["sequence"].as<std::string>(), /*dense_ground_truth=*/oracle);
+    const auto opened = sfvo::tools::open_checkpoint_on_sequence(args, /*dense_ground_truth=*/oracle);
     const auto study = sfvo::experiment::study_convergence(
         opened.network, *opened.pairs, args["pairs"].as<size_t>(), K,
         oracle ? std::optional(oracle_fields) : std::nullopt, opened.sequence->name());

@@ -8,18 +8,14 @@
 
 #include "sfvo/core/atomic_file.h"
 #include "sfvo/core/cli_main.h"
-#include "sfvo/core/error.h"
-#include "sfvo/experiment/checkpoint_on_sequence.h"
 #include "sfvo/experiment/correspondence_error_study.h"
+#include "tools/checkpoint_on_sequence_cli.h"
 
 int main(int argc, char** argv) {
   cxxopts::Options cli("sfvo_correspondence_error",
                        "End-point error at 1/8 of a model's disparity and flow against dense ground truth");
+  sfvo::tools::add_checkpoint_on_sequence_options(cli, "kitti, kitti-color, kitti-gray or euroc (sfvo_synth layouts)");
   cli.add_options()
-      ("checkpoint", "SFVO training checkpoint or exported model", cxxopts::value<std::string>())
-      ("dataset", "kitti, kitti-color, kitti-gray or euroc (sfvo_synth layouts)", cxxopts::value<std::string>()->default_value("kitti-color"))
-      ("root", "dataset root", cxxopts::value<std::string>())
-      ("sequence", "sequence name", cxxopts::value<std::string>()->default_value("00"))
       ("pairs", "frame pairs to use (0: all)", cxxopts::value<size_t>()->default_value("60"))
       ("width", "input width (0: the trained size)", cxxopts::value<int64_t>()->default_value("0"))
       ("height", "input height (0: the trained size)", cxxopts::value<int64_t>()->default_value("0"))
@@ -31,13 +27,8 @@ int main(int argc, char** argv) {
       std::printf("%s\n", cli.help().c_str());
       return 0;
     }
-    if (!args.count("checkpoint") || !args.count("root")) {
-      throw sfvo::InputError("usage: expected --checkpoint CKPT --root DIR (see --help)");
-    }
-    const auto opened = sfvo::experiment::open_checkpoint_on_sequence(
-        args["checkpoint"].as<std::string>(), args["dataset"].as<std::string>(), args["root"].as<std::string>(),
-        args["sequence"].as<std::string>(), /*dense_ground_truth=*/true, /*solver_iterations=*/0,
-        args["height"].as<int64_t>(), args["width"].as<int64_t>());
+    const auto opened = sfvo::tools::open_checkpoint_on_sequence(args, /*dense_ground_truth=*/true,
+                                                                 args["height"].as<int64_t>(), args["width"].as<int64_t>());
     const auto study = sfvo::experiment::study_correspondence_error(opened.network, *opened.pairs,
                                                                     args["pairs"].as<size_t>(), opened.sequence->name());
     std::printf("sfvo_correspondence_error: %s, %zu pairs at %ldx%ld; end-point error at 1/8 (pixels of the 1/8 grid);\n"
