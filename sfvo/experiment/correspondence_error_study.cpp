@@ -24,16 +24,18 @@ double mean(const std::vector<double>& values) {
 }
 
 // The error of `prediction` and of a zero field against `target` at the prediction's grid, each
-// cell weighted by `weight` [1, 1, h, w] where the target is valid.
+// cell weighted by `weight` [1, 1, h, w] where the target is valid; NaN for both when no valid cell
+// has weight (a weighted mean of nothing is not 0).
 std::pair<double, double> weighted_errors(const torch::Tensor& prediction, const torch::Tensor& field,
                                           const torch::Tensor& valid, const torch::Tensor& weight) {
   const int64_t factor = field.size(2) / prediction.size(2);
   const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
   const auto w = weight * target.valid.to(weight.scalar_type());
-  const auto mass = w.sum().clamp_min(1e-12);
+  const double mass = w.sum().item<double>();
+  if (!(mass > 1e-12)) return {NAN, NAN};
   const auto error = (prediction - target.values).norm(2, 1, /*keepdim=*/true);
   const auto zero = target.values.norm(2, 1, /*keepdim=*/true);
-  return {((w * error).sum() / mass).item<double>(), ((w * zero).sum() / mass).item<double>()};
+  return {(w * error).sum().item<double>() / mass, (w * zero).sum().item<double>() / mass};
 }
 
 }  // namespace

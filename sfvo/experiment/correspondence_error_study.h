@@ -20,7 +20,8 @@ struct FieldError {
   double beats_zero_share = 0.0;     ///< pairs whose error is below their zero-field error
   /// Both errors again, each cell weighted by the confidence head's translation weight of its
   /// direction (forward for stereo_t; the rotation weight of a coupled head), mean over the pairs:
-  /// the error of the cells the solver listens to, which a plain mean can hide.
+  /// the error of the cells the solver listens to, which a plain mean can hide. NaN when some
+  /// pair's valid cells carry no weight at all.
   double weighted_mean = 0.0, weighted_zero_mean = 0.0;
 };
 

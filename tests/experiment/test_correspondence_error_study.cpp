@@ -74,6 +74,23 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   const auto floor = experiment::study_correspondence_error(untrained, *opened.pairs, 0, "kitti/00");
   CAPTURE(floor.fields[0].mean);
   CHECK(floor.fields[0].mean > 1.5 * study.fields[0].mean);
+
+  // A head whose weights are all 0 (its output layers' biases far below the sigmoid's range):
+  // no weighted error exists, and none is made up.
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : untrained->named_parameters()) {
+      const bool out_layer = p.key().find("confidence.forward_out") == 0 || p.key().find("confidence.backward_out") == 0;
+      if (out_layer) p.value().fill_(p.key().size() > 5 && p.key().substr(p.key().size() - 5) == ".bias" ? -1e4 : 0.0);
+    }
+  }
+  const auto weightless = experiment::study_correspondence_error(untrained, *opened.pairs, 1, "kitti/00");
+  for (const auto& f : weightless.fields) {
+    CAPTURE(f.field);
+    CHECK(std::isfinite(f.mean));
+    CHECK(std::isnan(f.weighted_mean));
+    CHECK(std::isnan(f.weighted_zero_mean));
+  }
 }
 
 TEST_CASE("the correspondence study refuses pairs without dense ground truth and sizes off the grid",
