@@ -2,26 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <utility>
 
 #include "sfvo/core/error.h"
+#include "sfvo/eval/statistics.h"
 #include "sfvo/experiment/sfvo_task.h"
 #include "sfvo/loss/flow_supervision.h"
 #include "sfvo/model/sfvo_objective.h"
 
 namespace sfvo::experiment {
 namespace {
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
-
-double mean(const std::vector<double>& values) {
-  double sum = 0.0;
-  for (double v : values) sum += v;
-  return sum / static_cast<double>(values.size());
-}
 
 // The error of `prediction` and of a zero field against `target` at the prediction's grid, each
 // cell weighted by `weight` [1, 1, h, w] where the target is valid; NaN for both when no valid cell
@@ -61,9 +52,7 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     auto inputs = network_inputs(batch);
     inputs.solve = false;
     const auto out = network->forward(inputs);
-    const model::DenseTargets targets{batch.disparity, batch.disparity_valid, batch.flow_fw,
-                                      batch.flow_fw_valid, batch.flow_bw,     batch.flow_bw_valid};
-    const auto terms = model::correspondence_supervision_loss(out, targets, 1.0);
+    const auto terms = model::correspondence_supervision_loss(out, dense_targets(batch), 1.0);
     const auto& maps = out.confidence;
     const bool decoupled = maps.translation_forward.defined();
     const torch::Tensor weights[3] = {decoupled ? maps.translation_forward : maps.rotation_forward,
@@ -82,17 +71,20 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     }
   }
   for (int f = 0; f < 3; ++f) {
+    const auto error = eval::compute_statistics(errors[f]), zero_error = eval::compute_statistics(zero[f]);
     FieldError e;
     e.field = names[f];
-    e.mean = mean(errors[f]);
-    e.median = median(errors[f]);
-    e.zero_mean = mean(zero[f]);
-    e.zero_median = median(zero[f]);
+    e.mean = error.mean;
+    e.median = error.median;
+    e.zero_mean = zero_error.mean;
+    e.zero_median = zero_error.median;
     size_t below = 0;
     for (size_t k = 0; k < count; ++k) below += errors[f][k] < zero[f][k] ? 1 : 0;
     e.beats_zero_share = static_cast<double>(below) / static_cast<double>(count);
-    e.weighted_mean = mean(weighted[f]);
-    e.weighted_zero_mean = mean(weighted_zero[f]);
+    // Plain means: these may hold NaN, which a sort for the median must not see.
+    e.weighted_mean = std::accumulate(weighted[f].begin(), weighted[f].end(), 0.0) / static_cast<double>(count);
+    e.weighted_zero_mean =
+        std::accumulate(weighted_zero[f].begin(), weighted_zero[f].end(), 0.0) / static_cast<double>(count);
     study.fields.push_back(e);
   }
   return study;

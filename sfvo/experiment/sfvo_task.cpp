@@ -17,6 +17,17 @@ model::SfvoInputs network_inputs(const dataset::StereoPairBatch& batch) {
   return in;
 }
 
+model::DenseTargets dense_targets(const dataset::StereoPairBatch& batch) {
+  model::DenseTargets targets;
+  targets.disparity = batch.disparity;
+  targets.disparity_valid = batch.disparity_valid;
+  targets.flow_forward = batch.flow_fw;
+  targets.flow_forward_valid = batch.flow_fw_valid;
+  targets.flow_backward = batch.flow_bw;
+  targets.flow_backward_valid = batch.flow_bw_valid;
+  return targets;
+}
+
 SfvoTrainableModel::SfvoTrainableModel(model::SfvoNetwork network, model::ObjectiveOptions objective)
     : network_(std::move(network)), objective_(std::move(objective)) {
   objective_.validate();
@@ -30,13 +41,7 @@ loss::LossTerms SfvoTrainableModel::training_step(const dataset::StereoPairBatch
   }
   const auto inputs = network_inputs(batch);
   const auto output = network_->forward(inputs);
-  model::DenseTargets targets;
-  targets.disparity = batch.disparity;
-  targets.disparity_valid = batch.disparity_valid;
-  targets.flow_forward = batch.flow_fw;
-  targets.flow_forward_valid = batch.flow_fw_valid;
-  targets.flow_backward = batch.flow_bw;
-  targets.flow_backward_valid = batch.flow_bw_valid;
+  const auto targets = dense_targets(batch);
   return model::objective(inputs, output, batch.T_next_cur, objective_, &targets);
 }
 

@@ -16,6 +16,9 @@ namespace sfvo::experiment {
 /// The network inputs of a batch (already on the training device).
 model::SfvoInputs network_inputs(const dataset::StereoPairBatch& batch);
 
+/// The batch's dense ground truth as the objective takes it (undefined tensors where it has none).
+model::DenseTargets dense_targets(const dataset::StereoPairBatch& batch);
+
 /// The SFVO network as the Trainer sees it: one forward pass and the objective per batch.
 /// Freeze groups: backbone = both UniMatch models, head = the confidence head.
 class SfvoTrainableModel final : public training::TrainableModel<dataset::StereoPairBatch> {
