@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Renders the sfvo_synth training data a config names, the way every synthetic run of issue 8 was
-# trained: sequences 00..NN of the config's first training root plus its validation sequence, KITTI
-# layout at the config's sample size, seed 101 + index, every third sequence with two moving cars,
-# 120 frames. A config whose first training set is `euroc` gets EuRoC-layout sequences instead
-# (names ending in their index, e.g. SYNTH_03): 752x480 distorted gray images as in the real
-# dataset, seed 201 + index, every third with two moving boxes, 120 frames (6 s at 20 Hz).
-# Complete sequences already there are kept.
+# trained: the sequences 00..NN of the config's first training set and first validation set, each
+# under its own root, KITTI layout at the config's sample size, seed 101 + index, every third
+# sequence with two moving cars, the set's synthetic_frames frames (120 unless it says). A set whose
+# dataset is `euroc` gets EuRoC-layout sequences instead (names ending in their index, e.g.
+# SYNTH_03): 752x480 distorted gray images as in the real dataset, seed 201 + index, every third
+# with two moving boxes (120 frames are 6 s at 20 Hz). Complete sequences already there are kept;
+# one of another length is an error, not reused.
 #
 #   tools/render_training_data.sh CONFIG [--set KEY=VALUE ...]   (prints the run's output_dir)
 #
@@ -16,31 +17,43 @@ config=$1
 shift
 build=${SFVO_BUILD_DIR:-build}
 textures=${SFVO_TEXTURES:-../shared/textures}
-# The config as sfvo_train resolves it, --set overrides included.
-read -r dataset root width height output_dir sequences < <("$build/train/sfvo_train" --config "$config" "$@" --print-config |
+# The config as sfvo_train resolves it, --set overrides included: one line per sequence.
+plan=$("$build/train/sfvo_train" --config "$config" "$@" --print-config |
   python3 -c '
 import json, sys
 c = json.load(sys.stdin)
-train, validation = c["data"]["train"][0], c["data"]["validation"][0]
-names = sorted(set(train["sequences"]) | set(validation["sequences"]))
 s = c["data"]["samples"]
-print(train["dataset"], train["root"], s["width"], s["height"], c["training"]["output_dir"], ",".join(names))')
-IFS=, read -ra names <<<"$sequences"
-for name in "${names[@]}"; do
+print(c["training"]["output_dir"])
+seen = set()
+for key in ("train", "validation"):
+    for item in c["data"][key][:1]:
+        for name in item["sequences"]:
+            if (item["root"], name) in seen: continue
+            seen.add((item["root"], name))
+            print(item["dataset"], item["root"], item["synthetic_frames"], s["width"], s["height"], name)')
+output_dir=$(head -1 <<<"$plan")
+while read -r dataset root frames width height name; do
   digits=${name##*[!0-9]}
   [ -n "$digits" ] || { echo "render_training_data.sh: sequence $name: expected a name ending in its index" >&2; exit 2; }
   index=$((10#$digits))
   dynamic=$(( index % 3 == 2 ? 2 : 0 ))
   if [ "$dataset" = euroc ]; then
     # The ground truth is written last: the sequence is complete.
-    [ -f "$root/$name/mav0/state_groundtruth_estimate0/data.csv" ] && continue
+    done_file=$root/$name/mav0/state_groundtruth_estimate0/data.csv
+    rendered=$(( $(wc -l 2>/dev/null <"$root/$name/mav0/cam0/data.csv" || echo 1) - 1 ))  # less its header
     layout=(--layout euroc --seed $((201 + index)))
   else
-    [ -f "$root/poses/$name.txt" ] && continue  # written last: the sequence is complete
+    done_file=$root/poses/$name.txt  # written last: the sequence is complete
+    rendered=$(wc -l 2>/dev/null <"$done_file" || echo 0)
     layout=(--layout kitti --seed $((101 + index)) --width "$width" --height "$height" --no-gray)
   fi
-  "$build/tools/sfvo_synth" --out "$root" --sequence "$name" "${layout[@]}" --frames 120 --dynamic "$dynamic" \
+  if [ -f "$done_file" ]; then
+    [ "$rendered" -eq "$frames" ] && continue
+    echo "render_training_data.sh: $root/$name has $rendered frames, the config asks for $frames; remove it" >&2
+    exit 2
+  fi
+  "$build/tools/sfvo_synth" --out "$root" --sequence "$name" "${layout[@]}" --frames "$frames" --dynamic "$dynamic" \
     --textures "$textures" --threads 2 >/dev/null &
-done
+done < <(tail -n +2 <<<"$plan")
 wait
 echo "$output_dir"

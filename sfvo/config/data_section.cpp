@@ -11,6 +11,7 @@ std::vector<dataset::SequenceSet> read_sets(JsonObject& in, const std::string& k
     item.read("root", s.root);
     item.read("sequences", s.sequences);
     item.read("rig", s.rig);
+    item.read("synthetic_frames", s.synthetic_frames);
     item.finish();
     sets.push_back(std::move(s));
   }
@@ -25,6 +26,7 @@ Json write_sets(const std::vector<dataset::SequenceSet>& sets) {
     j["root"] = s.root;
     j["sequences"] = s.sequences;
     j["rig"] = s.rig;
+    j["synthetic_frames"] = s.synthetic_frames;
     a.push_back(j);
   }
   return a;

@@ -21,6 +21,8 @@ void DataOptions::validate() const {
       rule(!s.sequences.empty(), at + ".sequences = [] violates non-empty");
       rule(s.dataset != "rig" || !s.rig.empty(), at + ".rig = \"\" violates set for dataset rig");
       rule(s.dataset == "rig" || !s.root.empty(), at + ".root = \"\" violates set");
+      rule(s.synthetic_frames >= 2,
+           at + ".synthetic_frames = " + std::to_string(s.synthetic_frames) + " violates >= 2");
     }
   };
   check_sets(train, "train");

@@ -15,6 +15,10 @@ struct SequenceSet {
   std::string root;
   std::vector<std::string> sequences;
   std::string rig;                ///< the rig JSON for dataset "rig"
+  /// Frames per sequence when tools/render_training_data.sh renders the set with sfvo_synth; kept
+  /// in the config so that a run's config.json says what its data was (sfvo_train reads only the
+  /// files). Many short sequences show more scenes than a few long ones for the same rendering time.
+  int synthetic_frames = 120;
 };
 
 /// The data of an experiment (config section `data`): what trains, what validates, and how the

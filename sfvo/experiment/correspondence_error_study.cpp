@@ -32,7 +32,8 @@ std::pair<double, double> weighted_errors(const torch::Tensor& prediction, const
 }  // namespace
 
 CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, const dataset::StereoPairDataset& pairs,
-                                                    size_t count, const std::string& sequence_name) {
+                                                    size_t count, const std::string& sequence_name,
+                                                    const torch::Device& device) {
   count = count == 0 ? pairs.size() : std::min(count, pairs.size());
   if (count == 0) throw InputError(sequence_name + ": expected at least one frame pair, got none");
   const char* names[] = {"stereo_t", "flow_fwd", "flow_bwd"};
@@ -42,7 +43,7 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
   study.pairs = count;
   torch::NoGradGuard no_grad;
   for (size_t k = 0; k < count; ++k) {
-    const auto batch = dataset::collate({pairs.get(k, 0)});
+    const auto batch = to_device(dataset::collate({pairs.get(k, 0)}), device);
     if (!batch.disparity.defined() || !batch.flow_fw.defined() || !batch.flow_bw.defined()) {
       throw InputError(sequence_name + ": pair " + std::to_string(k) +
                        " has no dense ground truth (disparity and flow both ways; sfvo_synth data has it)");

@@ -35,9 +35,11 @@ struct CorrespondenceErrorStudy {
 /// Runs `network` on the first `count` pairs of `pairs` (0: all) and measures its disparity and
 /// both flows against the pairs' dense ground truth, with the same end-point error that
 /// loss.correspondence_supervision_weight trains (model::correspondence_supervision_loss).
+/// The network runs on `device`, where it must already be.
 /// Throws InputError naming `sequence_name` when a pair has no dense ground truth (only sfvo_synth
 /// data has it) or there are no pairs.
 CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, const dataset::StereoPairDataset& pairs,
-                                                    size_t count, const std::string& sequence_name);
+                                                    size_t count, const std::string& sequence_name,
+                                                    const torch::Device& device = torch::kCPU);
 
 }  // namespace sfvo::experiment

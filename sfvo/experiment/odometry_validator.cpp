@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
+#include <string>
+#include <utility>
 
 #include "sfvo/core/error.h"
 #include "sfvo/eval/evaluation.h"
+#include "sfvo/experiment/correspondence_error_study.h"
 #include "sfvo/training/distributed.h"
 
 namespace sfvo::experiment {
@@ -48,6 +52,12 @@ class InProcessNetwork final : public pipeline::CorrespondenceNetwork {
   model::SfvoNetwork network_;
 };
 
+bool has_dense_ground_truth(const dataset::StereoSequence& sequence) {
+  const auto dense =
+      sequence.dense_ground_truth(0, dataset::DenseGroundTruth::kDisparity | dataset::DenseGroundTruth::kFlowForward);
+  return dense.disparity.has_value() && dense.flow_fw.has_value();
+}
+
 }  // namespace
 
 std::shared_ptr<pipeline::CorrespondenceNetwork> in_process_network(model::SfvoNetwork network) {
@@ -71,9 +81,24 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
   training::ValidationMetrics metrics;
   double ate = 0.0, rpe_t = 0.0, rpe_r = 0.0;
   int evaluated = 0;
+  std::map<std::string, double> epe_sums;
+  int epe_sequences = 0;
   for (const auto& sequence : sequences_) {
     const size_t n = options_.max_frames > 0 ? std::min(options_.max_frames, sequence->size()) : sequence->size();
     if (n < 2) continue;
+    if (options_.correspondence_samples && has_dense_ground_truth(*sequence)) {
+      const dataset::StereoPairDataset pairs({sequence}, *options_.correspondence_samples);
+      const auto study = study_correspondence_error(network_, pairs, n - 1, sequence->name(),
+                                                    options_.correspondences.device);
+      for (const auto& field : study.fields) {
+        for (const auto& [kind, value] : {std::pair{"epe/", field.mean}, std::pair{"epe_zero/", field.zero_mean}}) {
+          const std::string key = kind + field.field;
+          metrics.emplace_back(sequence->name() + "/" + key, value);
+          epe_sums[key] += value;
+        }
+      }
+      ++epe_sequences;
+    }
     pipeline::Odometry odometry(options_.odometry, std::make_unique<pipeline::NetworkCorrespondences>(
                                                        in_process_network(network_), options_.correspondences));
     const Eigen::Isometry3d start = sequence->has_ground_truth(0) ? sequence->T_w_c(0) : Eigen::Isometry3d::Identity();
@@ -111,6 +136,7 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
     metrics.emplace_back("rpe_trans_m", rpe_t / evaluated);
     metrics.emplace_back("rpe_rot_deg", rpe_r / evaluated);
   }
+  for (const auto& [key, sum] : epe_sums) metrics.emplace_back(key, sum / epe_sequences);
   return metrics;
 }
 

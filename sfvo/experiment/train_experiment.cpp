@@ -76,6 +76,11 @@ training::TrainResult train_experiment(const config::ExperimentConfig& config, c
     options.correspondences.min_disparity = config.model.min_disparity;
     options.correspondences.device = trainer.device();
     options.odometry.solver = config.solver;
+    dataset::SampleOptions checked = samples;
+    checked.augment = false;
+    checked.require_pose = false;
+    checked.load_dense_ground_truth = true;
+    options.correspondence_samples = checked;
     validator = std::make_unique<OdometryValidator>(network, dataset::open_sequence_sets(config.data.validation),
                                                     options, rank, world);
   }

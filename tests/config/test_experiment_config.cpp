@@ -53,6 +53,20 @@ TEST_CASE("loss.translation_weight and rotation_weight read and write back, the 
   CHECK(again.loss.terms.translation_weight == 1.0);
 }
 
+TEST_CASE("data sets' synthetic_frames reads, writes back and is validated", "[config][experiment]") {
+  const auto config = parse_experiment_config(
+      Json::parse(R"({"data": {"train": [{"dataset": "euroc", "root": "r", "sequences": ["SYNTH_00"],)"
+                  R"( "synthetic_frames": 24}, {"dataset": "euroc", "root": "r", "sequences": ["SYNTH_01"]}]}})"),
+      "e.json");
+  REQUIRE(config.data.train.size() == 2);
+  CHECK(config.data.train[0].synthetic_frames == 24);
+  CHECK(config.data.train[1].synthetic_frames == 120);  // every run before session 33 rendered 120
+  CHECK(to_json(config)["data"]["train"][0]["synthetic_frames"] == 24);
+  const std::string path = write_config(
+      R"({"data": {"train": [{"dataset": "euroc", "root": "r", "sequences": ["SYNTH_00"], "synthetic_frames": 1}]}})");
+  CHECK_THROWS_WITH(load_experiment_config(path), Contains("data.train[0].synthetic_frames = 1 violates >= 2"));
+}
+
 TEST_CASE("an unknown top-level section is named with the registered sections", "[config][experiment]") {
   CHECK_THROWS_WITH(parse_experiment_config(Json::parse(R"({"trainig": {}})"), "c.json"),
                     Equals("c.json: trainig: unknown key; allowed keys: training, model, solver, loss, data"));

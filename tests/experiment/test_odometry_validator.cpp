@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sfvo/dataset/open_sequence.h"
+#include "sfvo/experiment/correspondence_error_study.h"
 #include "sfvo/experiment/odometry_validator.h"
 #include "tests/dataset/synth_fixture.h"
 #include "tests/model/sfvo_test_scene.h"
@@ -76,4 +77,48 @@ TEST_CASE("the validator reports per-sequence and mean ATE and RPE of a working 
   CHECK(value_of(metrics, "kitti/00/ate_m") > 0.0);
   CHECK(value_of(metrics, "kitti/00/rpe_trans_m") > 0.0);
   CHECK(value_of(metrics, "ate_m") == value_of(metrics, "kitti/00/ate_m"));
+}
+
+TEST_CASE("on sfvo_synth data the validator also reports the correspondence errors of the study",
+          "[experiment][validator][correspondence]") {
+  torch::manual_seed(3);
+  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  network->eval();
+  sfvo::experiment::OdometryValidatorOptions options;
+  options.max_frames = 4;
+  sfvo::dataset::SampleOptions samples;
+  samples.width = 160;
+  samples.height = 96;
+  options.correspondence_samples = samples;
+  const auto sequences = tiny_sequences();
+  sfvo::experiment::OdometryValidator validator(network, sequences, options);
+  const auto metrics = validator.validate(*network, 0, 0);
+
+  // The same figures as sfvo_correspondence_error over the pairs the odometry runs (3 of 4 frames).
+  const sfvo::dataset::StereoPairDataset pairs(sequences, samples);
+  const auto study = sfvo::experiment::study_correspondence_error(network, pairs, 3, "kitti/00");
+  REQUIRE(study.fields.size() == 3);
+  for (const auto& field : study.fields) {
+    CAPTURE(field.field);
+    CHECK(value_of(metrics, "kitti/00/epe/" + field.field) == Approx(field.mean).epsilon(1e-6));
+    CHECK(value_of(metrics, "kitti/00/epe_zero/" + field.field) == Approx(field.zero_mean).epsilon(1e-6));
+    CHECK(value_of(metrics, "epe/" + field.field) == value_of(metrics, "kitti/00/epe/" + field.field));
+    // A zero field's error is the ground truth's mean length: the tiny sequence's camera moves and
+    // its disparity is positive, so every one is well above 0.
+    CHECK(field.zero_mean > 0.1);
+  }
+  CHECK(has(metrics, "ate_m"));
+}
+
+TEST_CASE("without correspondence samples the validator reports no correspondence errors",
+          "[experiment][validator][correspondence]") {
+  torch::manual_seed(3);
+  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  network->eval();
+  sfvo::experiment::OdometryValidatorOptions options;
+  options.max_frames = 3;
+  sfvo::experiment::OdometryValidator validator(network, tiny_sequences(), options);
+  const auto metrics = validator.validate(*network, 0, 0);
+  CHECK_FALSE(has(metrics, "kitti/00/epe/flow_fwd"));
+  CHECK_FALSE(has(metrics, "epe_zero/stereo_t"));
 }
