@@ -10,6 +10,7 @@
 #include "sfvo/eval/evaluation.h"
 #include "sfvo/experiment/correspondence_error_study.h"
 #include "sfvo/training/distributed.h"
+#include "sfvo/training/stop_signal.h"
 
 namespace sfvo::experiment {
 
@@ -84,6 +85,8 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
   std::map<std::string, double> epe_sums;
   int epe_sequences = 0;
   for (const auto& sequence : sequences_) {
+    // A stop request cuts the validation short; the Trainer then logs none of it.
+    if (training::stop_requested()) return metrics;
     const size_t n = options_.max_frames > 0 ? std::min(options_.max_frames, sequence->size()) : sequence->size();
     if (n < 2) continue;
     if (options_.correspondence_samples && has_dense_ground_truth(*sequence)) {
@@ -110,7 +113,10 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
       truth.T_w_c.push_back(sequence->T_w_c(i));
     };
     add(0, start);
-    for (size_t i = 1; i < n; ++i) add(i, odometry.step(*sequence).T_w_c);
+    for (size_t i = 1; i < n; ++i) {
+      if (training::stop_requested()) return metrics;
+      add(i, odometry.step(*sequence).T_w_c);
+    }
     if (truth.size() < 2) continue;
     eval::EvaluationResult result;
     try {

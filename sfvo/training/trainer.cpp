@@ -165,6 +165,21 @@ TrainResult Trainer::fit(TrainingTask& task, Validator* validator, const std::st
     result.checkpoint = checkpoint_path();
   };
 
+  // Every rank stops at the same point: the request reaches one process, the collectives need all.
+  auto stop_agreed = [&] {
+    torch::Tensor stop = torch::full({1}, stop_requested() ? 1.0 : 0.0, torch::TensorOptions().dtype(torch::kFloat32).device(device_));
+    if (distributed_) distributed_->all_reduce_max(stop);
+    return stop.item<float>() > 0;
+  };
+  auto interrupted = [&](const std::string& where) {
+    save();
+    result.status = TrainStatus::kInterrupted;
+    result.message = "stopped by a signal " + where + "; resume with --resume " + checkpoint_path();
+    result.steps = progress.step;
+    result.iterations = progress.iteration;
+    return result;
+  };
+
   const int64_t batches_per_epoch = task.batches_per_epoch();
   const int64_t total_iterations = static_cast<int64_t>(options_.epochs) * batches_per_epoch;
   const LrSchedule schedule(options_.lr, options_.scheduler, total_iterations);
@@ -283,16 +298,9 @@ TrainResult Trainer::fit(TrainingTask& task, Validator* validator, const std::st
       if (!record.skipped && options_.checkpoint_every_steps > 0 && progress.step % options_.checkpoint_every_steps == 0) {
         save();
       }
-      torch::Tensor stop = torch::full({1}, stop_requested() ? 1.0 : 0.0, torch::TensorOptions().dtype(torch::kFloat32).device(device_));
-      if (distributed_) distributed_->all_reduce_max(stop);
-      if (stop.item<float>() > 0) {
+      if (stop_agreed()) {
         bar.finish();
-        save();
-        result.status = TrainStatus::kInterrupted;
-        result.message = "stopped by a signal at step " + std::to_string(progress.step) + "; resume with --resume " + checkpoint_path();
-        result.steps = progress.step;
-        result.iterations = progress.iteration;
-        return result;
+        return interrupted("at step " + std::to_string(progress.step));
       }
     }
     bar.finish();
@@ -304,6 +312,10 @@ TrainResult Trainer::fit(TrainingTask& task, Validator* validator, const std::st
         metrics = validator->validate(module, progress.epoch, progress.step);
       }
       module.train();
+      // A stop during the validation cuts it short (a run whose time is up must not wait for it):
+      // its metrics are of part of the sequences and are not logged. The checkpoint has the epoch's
+      // batches all done, so a resumed run validates this epoch again.
+      if (stop_agreed()) return interrupted("in the validation after epoch " + std::to_string(progress.epoch));
       if (main) log->write_validation(progress.epoch, progress.step, metrics);
     }
     ++progress.epoch;

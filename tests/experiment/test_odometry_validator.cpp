@@ -6,6 +6,7 @@
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/experiment/correspondence_error_study.h"
 #include "sfvo/experiment/odometry_validator.h"
+#include "sfvo/training/stop_signal.h"
 #include "tests/dataset/synth_fixture.h"
 #include "tests/model/sfvo_test_scene.h"
 
@@ -121,4 +122,18 @@ TEST_CASE("without correspondence samples the validator reports no correspondenc
   const auto metrics = validator.validate(*network, 0, 0);
   CHECK_FALSE(has(metrics, "kitti/00/epe/flow_fwd"));
   CHECK_FALSE(has(metrics, "epe_zero/stereo_t"));
+}
+
+TEST_CASE("a stop request cuts the validation short", "[experiment][validator]") {
+  torch::manual_seed(3);
+  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  network->eval();
+  sfvo::experiment::OdometryValidatorOptions options;
+  options.max_frames = 4;
+  sfvo::experiment::OdometryValidator validator(network, tiny_sequences(), options);
+  sfvo::training::request_stop();
+  const auto metrics = validator.validate(*network, 0, 0);
+  sfvo::training::clear_stop_request();
+  CHECK(metrics.empty());
+  CHECK(has(validator.validate(*network, 0, 0), "ate_m"));
 }

@@ -260,6 +260,55 @@ TEST_CASE("the validator runs every validate_every_epochs epochs in eval mode", 
   CHECK(model.module().is_training());
 }
 
+namespace {
+
+// A run whose time is up while it validates: the stop arrives inside the first validation.
+struct StoppingValidator : CountingValidator {
+  ValidationMetrics validate(torch::nn::Module& module, int64_t epoch, int64_t step) override {
+    auto metrics = CountingValidator::validate(module, epoch, step);
+    if (epochs.size() == 1) request_stop();
+    return metrics;
+  }
+};
+
+int validation_lines(const std::string& dir) {
+  std::ifstream log(dir + "/train_log.jsonl");
+  std::string line;
+  int count = 0;
+  while (std::getline(log, line)) count += line.find("\"type\":\"validation\"") != std::string::npos;
+  return count;
+}
+
+}  // namespace
+
+TEST_CASE("a stop during the validation saves at once; the resumed run validates that epoch again",
+          "[training][trainer][validation][resume]") {
+  const std::string dir = sfvo::test::make_temp_dir("validate_stop");
+  TrainingOptions options = tiny_options(dir);
+  options.epochs = 4;
+  options.validate_every_epochs = 2;
+  TinyModel model;
+  TinyStream stream(2, 8, 3);
+  auto task = make_training_task(model, stream);
+  StoppingValidator stopping;
+  const TrainResult stopped = Trainer(options, "{}").fit(*task, &stopping);
+  REQUIRE(stopped.status == TrainStatus::kInterrupted);
+  CHECK_THAT(stopped.message, Contains("in the validation after epoch 1"));
+  CHECK(stopped.iterations == 4);  // epochs 0 and 1, 2 batches each, and no batch of epoch 2
+  CHECK(stopping.epochs == std::vector<int64_t>{1});
+  CHECK(validation_lines(dir) == 0);  // a cut-short validation's metrics are not logged
+
+  TinyModel model_b;
+  TinyStream stream_b(2, 8, 3);
+  auto task_b = make_training_task(model_b, stream_b);
+  CountingValidator counting;
+  const TrainResult resumed = Trainer(options, "{}").fit(*task_b, &counting, stopped.checkpoint);
+  REQUIRE(resumed.status == TrainStatus::kCompleted);
+  CHECK(resumed.iterations == 8);
+  CHECK(counting.epochs == std::vector<int64_t>{1, 3});
+  CHECK(validation_lines(dir) == 2);
+}
+
 TEST_CASE("mixed precision on the CPU is rejected naming the option", "[training][trainer]") {
   TrainingOptions options = tiny_options(sfvo::test::make_temp_dir("amp"));
   options.mixed_precision = MixedPrecision::kBf16;

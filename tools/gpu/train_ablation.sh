@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # On the GPU machine, one call: issue 8's end-to-end confidence ablation (paper Table IV). Both
 # arms, decoupled and coupled, start from the same weights (the config's init) and seed, train
-# side by side on one GPU on the same rendered data for at most SFVO_TRAIN_SECONDS, and come back
+# side by side on one GPU on the same rendered data for at most SFVO_TRAIN_SECONDS (or what
+# SFVO_CALL_SECONDS leaves: tools/gpu/training_setup.sh), and come back
 # as weights-only checkpoints (sfvo_strip_checkpoint: two full checkpoints with their optimizer
 # state are over the 64 MiB a call brings back) plus one tar per arm (log, config, loss plot,
 # stdout, checksum) in ${OUT:-.device/out}. Builds first when build-gpu-full/ has no sfvo_train.
@@ -17,13 +18,14 @@ source tools/gpu/training_setup.sh "$@"
 parent=$(dirname "$data_output_dir")
 prefix=$(basename "$data_output_dir")
 prefix=${prefix%_*}
+seconds=$(training_seconds 480)
 pids=()
 for mode in decoupled coupled; do
   dir="$parent/${prefix}_$mode"
   mkdir -p "$dir"
   # SIGINT makes sfvo_train write its checkpoint and stop; --foreground sends it to sfvo_train alone,
   # once; timeout then exits 124 (0: the run finished first).
-  timeout --foreground -s INT "${SFVO_TRAIN_SECONDS:-480}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" \
+  timeout --foreground -s INT "$seconds" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" \
     --set "solver.mode=$mode" --set "training.output_dir=$dir" >"$dir/train_stdout.txt" 2>&1 &
   pids+=($!)
 done

@@ -6,6 +6,7 @@
 # with no tests and no benchmarks) when build-gpu-full/ has no sfvo_train.
 #
 #   SFVO_TRAIN_SECONDS=420 bash tools/gpu/train_synthetic.sh configs/synthetic_small_long.json [--set KEY=VALUE ...]
+#   SFVO_CALL_SECONDS=560 bash tools/gpu/train_synthetic.sh CONFIG   (the call's whole budget; training_setup.sh)
 #
 # Arguments after the config go to sfvo_train (e.g. --set training.output_dir=...); SFVO_BUILD_DIR
 # picks another build (default build-gpu-full), so that the same script runs a long CPU run here.
@@ -18,8 +19,10 @@ source tools/gpu/training_setup.sh "$@"
 output_dir=$data_output_dir
 # SIGINT makes sfvo_train write its checkpoint and stop; --foreground sends it to sfvo_train alone,
 # once; timeout then exits 124 (0: the run finished first).
+seconds=$(training_seconds 420)
+echo "training for at most $seconds s"
 status=0
-timeout --foreground -s INT "${SFVO_TRAIN_SECONDS:-420}" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" >"$out/train_stdout.txt" 2>&1 || status=$?
+timeout --foreground -s INT "$seconds" "$build/train/sfvo_train" --config "$config" "${train_args[@]}" >"$out/train_stdout.txt" 2>&1 || status=$?
 echo "sfvo_train exit $status after $(( $(date +%s) - start )) s"
 tail -5 "$out/train_stdout.txt"
 # At most 8 files come back from a call: the log, config, plot, stdout and checksum go in one tar,

@@ -4,6 +4,25 @@
 # built first by full_check.sh with no tests and no benchmarks when it has no sfvo_train), `start`
 # and `data_output_dir`: the config's training.output_dir after tools/render_training_data.sh has
 # rendered its data from ${SFVO_TEXTURES:-.device/shared/textures}.
+#
+# SFVO_CALL_SECONDS, when set, is the call's whole budget from here, build and rendering included:
+# `training_seconds DEFAULT` then gives training what is left less SFVO_STOP_MARGIN (60 s) for the
+# last step, the save and the tar, or less if SFVO_TRAIN_SECONDS (else DEFAULT) is less. In session
+# 33 a build 40 s slower than the one before left a fixed SFVO_TRAIN_SECONDS no time for them, and
+# the checkpoint came back only through a second call.
+call_start=$(date +%s)
+training_seconds() {
+  local wanted=${SFVO_TRAIN_SECONDS:-$1} left
+  if [ -n "${SFVO_CALL_SECONDS:-}" ]; then
+    left=$(( SFVO_CALL_SECONDS - ($(date +%s) - call_start) - ${SFVO_STOP_MARGIN:-60} ))
+    if [ "$left" -lt 30 ]; then
+      echo "training_setup.sh: SFVO_CALL_SECONDS=$SFVO_CALL_SECONDS leaves $left s to train after the build and rendering" >&2
+      return 2
+    fi
+    [ "$left" -lt "$wanted" ] && wanted=$left
+  fi
+  echo "$wanted"
+}
 config=${1:?usage: CONFIG [--set KEY=VALUE ...]}
 shift
 train_args=("$@")
