@@ -32,21 +32,28 @@ int main(int argc, char** argv) {
     const auto study = sfvo::experiment::study_correspondence_error(opened.network, *opened.pairs,
                                                                     args["pairs"].as<size_t>(), opened.sequence->name());
     std::printf("sfvo_correspondence_error: %s, %zu pairs at %ldx%ld; end-point error at 1/8 (pixels of the 1/8 grid);\n"
-                "weighted: each cell by the head's translation weight of its direction\n",
-                study.sequence.c_str(), study.pairs, static_cast<long>(study.width), static_cast<long>(study.height));
-    std::printf("%-9s %10s %10s  %12s %12s  %16s  %14s %14s\n", "field", "mean", "median", "zero mean", "zero median",
-                "pairs below zero", "weighted mean", "weighted zero");
+                "weighted: each cell by the head's translation weight of its direction; outliers: cells off by more\n"
+                "than %.0f px at 1/8\n",
+                study.sequence.c_str(), study.pairs, static_cast<long>(study.width), static_cast<long>(study.height),
+                sfvo::experiment::kOutlierCells);
+    std::printf("%-9s %10s %10s  %12s %12s  %16s  %14s %14s  %9s %9s\n", "field", "mean", "median", "zero mean",
+                "zero median", "pairs below zero", "weighted mean", "weighted zero", "outliers", "zero's");
     nlohmann::json fields = nlohmann::json::object();
     for (const auto& f : study.fields) {
-      std::printf("%-9s %10.4f %10.4f  %12.4f %12.4f  %14.0f %%  %14.4f %14.4f\n", f.field.c_str(), f.mean, f.median,
-                  f.zero_mean, f.zero_median, 100.0 * f.beats_zero_share, f.weighted_mean, f.weighted_zero_mean);
+      std::printf("%-9s %10.4f %10.4f  %12.4f %12.4f  %14.0f %%  %14.4f %14.4f  %7.1f %% %7.1f %%\n", f.field.c_str(),
+                  f.mean, f.median, f.zero_mean, f.zero_median, 100.0 * f.beats_zero_share, f.weighted_mean,
+                  f.weighted_zero_mean, 100.0 * f.outlier_share, 100.0 * f.zero_outlier_share);
       fields[f.field] = {{"mean", f.mean},
                          {"median", f.median},
                          {"zero_mean", f.zero_mean},
                          {"zero_median", f.zero_median},
                          {"beats_zero_share", f.beats_zero_share},
                          {"weighted_mean", f.weighted_mean},
-                         {"weighted_zero_mean", f.weighted_zero_mean}};
+                         {"weighted_zero_mean", f.weighted_zero_mean},
+                         {"outlier_share", f.outlier_share},
+                         {"zero_outlier_share", f.zero_outlier_share},
+                         {"pair_errors", f.pair_errors},
+                         {"pair_zero_errors", f.pair_zero_errors}};
     }
     if (args.count("json")) {
       const nlohmann::json report = {{"sequence", study.sequence}, {"pairs", study.pairs}, {"width", study.width},

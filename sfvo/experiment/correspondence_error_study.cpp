@@ -14,19 +14,34 @@
 namespace sfvo::experiment {
 namespace {
 
-// The error of `prediction` and of a zero field against `target` at the prediction's grid, each
-// cell weighted by `weight` [1, 1, h, w] where the target is valid; NaN for both when no valid cell
-// has weight (a weighted mean of nothing is not 0).
-std::pair<double, double> weighted_errors(const torch::Tensor& prediction, const torch::Tensor& field,
-                                          const torch::Tensor& valid, const torch::Tensor& weight) {
+struct CellErrors {
+  double weighted = NAN, weighted_zero = NAN;  // NaN when no valid cell has weight
+  double outliers = NAN, zero_outliers = NAN;  // NaN when no cell is valid
+};
+
+// The errors of `prediction` and of a zero field against `field` at the prediction's grid, over
+// the cells where the target is valid: weighted by `weight` [1, 1, h, w] (a weighted mean of
+// nothing is not 0), and the share of cells off by more than kOutlierCells.
+CellErrors cell_errors(const torch::Tensor& prediction, const torch::Tensor& field, const torch::Tensor& valid,
+                       const torch::Tensor& weight) {
   const int64_t factor = field.size(2) / prediction.size(2);
   const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
-  const auto w = weight * target.valid.to(weight.scalar_type());
-  const double mass = w.sum().item<double>();
-  if (!(mass > 1e-12)) return {NAN, NAN};
+  const auto valid_cells = target.valid.to(weight.scalar_type());
   const auto error = (prediction - target.values).norm(2, 1, /*keepdim=*/true);
   const auto zero = target.values.norm(2, 1, /*keepdim=*/true);
-  return {(w * error).sum().item<double>() / mass, (w * zero).sum().item<double>() / mass};
+  CellErrors out;
+  const double count = valid_cells.sum().item<double>();
+  if (count > 0) {
+    out.outliers = (valid_cells * error.gt(kOutlierCells)).sum().item<double>() / count;
+    out.zero_outliers = (valid_cells * zero.gt(kOutlierCells)).sum().item<double>() / count;
+  }
+  const auto w = weight * valid_cells;
+  const double mass = w.sum().item<double>();
+  if (mass > 1e-12) {
+    out.weighted = (w * error).sum().item<double>() / mass;
+    out.weighted_zero = (w * zero).sum().item<double>() / mass;
+  }
+  return out;
 }
 
 }  // namespace
@@ -37,7 +52,7 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
   count = count == 0 ? pairs.size() : std::min(count, pairs.size());
   if (count == 0) throw InputError(sequence_name + ": expected at least one frame pair, got none");
   const char* names[] = {"stereo_t", "flow_fwd", "flow_bwd"};
-  std::vector<double> errors[3], zero[3], weighted[3], weighted_zero[3];
+  std::vector<double> errors[3], zero[3], weighted[3], weighted_zero[3], outliers[3], zero_outliers[3];
   CorrespondenceErrorStudy study;
   study.sequence = sequence_name;
   study.pairs = count;
@@ -66,9 +81,11 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     for (int f = 0; f < 3; ++f) {
       errors[f].push_back(terms.term(std::string("epe/") + names[f]).item<double>());
       zero[f].push_back(terms.term(std::string("epe_zero/") + names[f]).item<double>());
-      const auto [w, w_zero] = weighted_errors(*predictions[f], *fields[f][0], *fields[f][1], weights[f]);
-      weighted[f].push_back(w);
-      weighted_zero[f].push_back(w_zero);
+      const auto cells = cell_errors(*predictions[f], *fields[f][0], *fields[f][1], weights[f]);
+      weighted[f].push_back(cells.weighted);
+      weighted_zero[f].push_back(cells.weighted_zero);
+      outliers[f].push_back(cells.outliers);
+      zero_outliers[f].push_back(cells.zero_outliers);
     }
   }
   for (int f = 0; f < 3; ++f) {
@@ -86,6 +103,11 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     e.weighted_mean = std::accumulate(weighted[f].begin(), weighted[f].end(), 0.0) / static_cast<double>(count);
     e.weighted_zero_mean =
         std::accumulate(weighted_zero[f].begin(), weighted_zero[f].end(), 0.0) / static_cast<double>(count);
+    e.outlier_share = std::accumulate(outliers[f].begin(), outliers[f].end(), 0.0) / static_cast<double>(count);
+    e.zero_outlier_share =
+        std::accumulate(zero_outliers[f].begin(), zero_outliers[f].end(), 0.0) / static_cast<double>(count);
+    e.pair_errors = errors[f];
+    e.pair_zero_errors = zero[f];
     study.fields.push_back(e);
   }
   return study;

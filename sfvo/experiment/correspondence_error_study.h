@@ -23,7 +23,16 @@ struct FieldError {
   /// the error of the cells the solver listens to, which a plain mean can hide. NaN when some
   /// pair's valid cells carry no weight at all.
   double weighted_mean = 0.0, weighted_zero_mean = 0.0;
+  /// Share of the valid cells whose error is over kOutlierCells (mean over the pairs), and a zero
+  /// field's: a mean error can be a few cells gone far astray (a wrong match in the global
+  /// correlation) or every cell a little off, and the two need different mending.
+  double outlier_share = 0.0, zero_outlier_share = 0.0;
+  /// Each pair's mean error and zero-field error, in pair order.
+  std::vector<double> pair_errors, pair_zero_errors;
 };
+
+/// An outlier cell is off by more than this many pixels of the 1/8 grid (8 px at full size).
+constexpr double kOutlierCells = 1.0;
 
 struct CorrespondenceErrorStudy {
   std::string sequence;

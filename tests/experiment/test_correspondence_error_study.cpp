@@ -24,6 +24,13 @@ double mean_reduced_length(const torch::Tensor& field, const torch::Tensor& vali
   return length.masked_select(reduced.valid).mean().item<double>();
 }
 
+// The share of those cells longer than kOutlierCells: a zero field's outlier share.
+double long_cell_share(const torch::Tensor& field, const torch::Tensor& valid) {
+  const auto reduced = loss::reduce_field(field.unsqueeze(0), valid.unsqueeze(0), 8);
+  const auto length = reduced.values.norm(2, 1, /*keepdim=*/true);
+  return length.masked_select(reduced.valid).gt(experiment::kOutlierCells).to(torch::kFloat64).mean().item<double>();
+}
+
 }  // namespace
 
 TEST_CASE("the correspondence study measures the shipped model's disparity against a zero field's error",
@@ -66,6 +73,18 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   CHECK(one.fields[1].zero_mean == Approx(mean_reduced_length(sample.flow_fw, sample.flow_fw_valid)).epsilon(1e-4));
   CHECK(one.fields[2].zero_mean == Approx(mean_reduced_length(sample.flow_bw, sample.flow_bw_valid)).epsilon(1e-4));
   CHECK(one.fields[1].zero_mean > 0.3);  // the motion is there to measure
+  // Its zero field's outliers are the cells whose ground truth is over 1 px at 1/8: most of the
+  // disparity (1.26 px on average), some of the flow.
+  CHECK(one.fields[0].zero_outlier_share ==
+        Approx(long_cell_share(sample.disparity, sample.disparity_valid)).epsilon(1e-6));
+  CHECK(one.fields[1].zero_outlier_share == Approx(long_cell_share(sample.flow_fw, sample.flow_fw_valid)).epsilon(1e-6));
+  CHECK(one.fields[0].zero_outlier_share > 0.3);
+  CHECK(one.fields[0].outlier_share < one.fields[0].zero_outlier_share);
+  REQUIRE(one.fields[1].pair_errors.size() == 1);
+  CHECK(one.fields[1].pair_errors[0] == one.fields[1].mean);
+  CHECK(one.fields[1].pair_zero_errors[0] == one.fields[1].zero_mean);
+  REQUIRE(study.fields[2].pair_errors.size() == study.pairs);
+  CHECK(study.fields[2].pair_errors[0] == Approx(one.fields[2].mean).epsilon(1e-6));
 
   // A random network on the same pairs: its disparity is far off the shipped model's.
   torch::manual_seed(0);
