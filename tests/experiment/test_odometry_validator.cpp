@@ -16,6 +16,14 @@ std::vector<std::shared_ptr<const sfvo::dataset::StereoSequence>> tiny_sequences
   return {sfvo::dataset::open_sequence("kitti-color", sfvo::test::tiny_kitti().root, "00")};
 }
 
+// The same small random network in every test, in eval mode.
+sfvo::model::SfvoNetwork seeded_network() {
+  torch::manual_seed(3);
+  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  network->eval();
+  return network;
+}
+
 bool has(const sfvo::training::ValidationMetrics& metrics, const std::string& name) {
   for (const auto& [key, value] : metrics) {
     if (key == name) return true;
@@ -35,9 +43,7 @@ double value_of(const sfvo::training::ValidationMetrics& metrics, const std::str
 
 TEST_CASE("a network whose weights are all zero yields a degenerate estimate that is reported, not thrown",
           "[experiment][validator]") {
-  torch::manual_seed(3);
-  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
-  network->eval();
+  auto network = seeded_network();
   {
     // Every confidence logit at -1e4: no correspondence has weight, every pair is invalid and the
     // odometry keeps the identity, so the estimated positions span no plane.
@@ -57,9 +63,7 @@ TEST_CASE("a network whose weights are all zero yields a degenerate estimate tha
 }
 
 TEST_CASE("the validator reports per-sequence and mean ATE and RPE of a working network", "[experiment][validator]") {
-  torch::manual_seed(3);
-  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
-  network->eval();
+  auto network = seeded_network();
   sfvo::experiment::OdometryValidatorOptions options;
   options.max_frames = 4;
   sfvo::experiment::OdometryValidator validator(network, tiny_sequences(), options);
@@ -78,13 +82,14 @@ TEST_CASE("the validator reports per-sequence and mean ATE and RPE of a working 
   CHECK(value_of(metrics, "kitti/00/ate_m") > 0.0);
   CHECK(value_of(metrics, "kitti/00/rpe_trans_m") > 0.0);
   CHECK(value_of(metrics, "ate_m") == value_of(metrics, "kitti/00/ate_m"));
+  // No correspondence_samples: no correspondence errors, although the sequence has the ground truth.
+  CHECK_FALSE(has(metrics, "kitti/00/epe/flow_fwd"));
+  CHECK_FALSE(has(metrics, "epe_zero/stereo_t"));
 }
 
 TEST_CASE("on sfvo_synth data the validator also reports the correspondence errors of the study",
           "[experiment][validator][correspondence]") {
-  torch::manual_seed(3);
-  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
-  network->eval();
+  auto network = seeded_network();
   sfvo::experiment::OdometryValidatorOptions options;
   options.max_frames = 4;
   sfvo::dataset::SampleOptions samples;
@@ -111,23 +116,8 @@ TEST_CASE("on sfvo_synth data the validator also reports the correspondence erro
   CHECK(has(metrics, "ate_m"));
 }
 
-TEST_CASE("without correspondence samples the validator reports no correspondence errors",
-          "[experiment][validator][correspondence]") {
-  torch::manual_seed(3);
-  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
-  network->eval();
-  sfvo::experiment::OdometryValidatorOptions options;
-  options.max_frames = 3;
-  sfvo::experiment::OdometryValidator validator(network, tiny_sequences(), options);
-  const auto metrics = validator.validate(*network, 0, 0);
-  CHECK_FALSE(has(metrics, "kitti/00/epe/flow_fwd"));
-  CHECK_FALSE(has(metrics, "epe_zero/stereo_t"));
-}
-
 TEST_CASE("a stop request cuts the validation short", "[experiment][validator]") {
-  torch::manual_seed(3);
-  sfvo::model::SfvoNetwork network(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
-  network->eval();
+  auto network = seeded_network();
   sfvo::experiment::OdometryValidatorOptions options;
   options.max_frames = 4;
   sfvo::experiment::OdometryValidator validator(network, tiny_sequences(), options);

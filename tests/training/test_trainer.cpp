@@ -238,24 +238,34 @@ struct CountingValidator : Validator {
   }
 };
 
+// Four epochs, validated after the second and the fourth.
+TrainingOptions validating_options(const std::string& dir) {
+  TrainingOptions options = tiny_options(dir);
+  options.epochs = 4;
+  options.validate_every_epochs = 2;
+  return options;
+}
+
+int validation_lines(const std::string& dir) {
+  std::ifstream log(dir + "/train_log.jsonl");
+  std::string line;
+  int count = 0;
+  while (std::getline(log, line)) count += line.find("\"type\":\"validation\"") != std::string::npos;
+  return count;
+}
+
 }  // namespace
 
 TEST_CASE("the validator runs every validate_every_epochs epochs in eval mode", "[training][trainer][validation]") {
   const std::string dir = sfvo::test::make_temp_dir("validate");
-  TrainingOptions options = tiny_options(dir);
-  options.epochs = 4;
-  options.validate_every_epochs = 2;
+  const TrainingOptions options = validating_options(dir);
   TinyModel model;
   TinyStream stream(2, 8, 3);
   auto task = make_training_task(model, stream);
   CountingValidator validator;
   REQUIRE(Trainer(options, "{}").fit(*task, &validator).status == TrainStatus::kCompleted);
   CHECK(validator.epochs == std::vector<int64_t>{1, 3});
-  std::ifstream log(dir + "/train_log.jsonl");
-  std::string line;
-  int validation_lines = 0;
-  while (std::getline(log, line)) validation_lines += line.find("\"type\":\"validation\"") != std::string::npos;
-  CHECK(validation_lines == 2);
+  CHECK(validation_lines(dir) == 2);
   CHECK_FALSE(validator.was_training);
   CHECK(model.module().is_training());
 }
@@ -271,22 +281,12 @@ struct StoppingValidator : CountingValidator {
   }
 };
 
-int validation_lines(const std::string& dir) {
-  std::ifstream log(dir + "/train_log.jsonl");
-  std::string line;
-  int count = 0;
-  while (std::getline(log, line)) count += line.find("\"type\":\"validation\"") != std::string::npos;
-  return count;
-}
-
 }  // namespace
 
 TEST_CASE("a stop during the validation saves at once; the resumed run validates that epoch again",
           "[training][trainer][validation][resume]") {
   const std::string dir = sfvo::test::make_temp_dir("validate_stop");
-  TrainingOptions options = tiny_options(dir);
-  options.epochs = 4;
-  options.validate_every_epochs = 2;
+  const TrainingOptions options = validating_options(dir);
   TinyModel model;
   TinyStream stream(2, 8, 3);
   auto task = make_training_task(model, stream);
