@@ -27,6 +27,8 @@ for f in checkpoint.pt config.json train_log.jsonl loss.png; do [ -s "$tmp/run/$
 [ "$(grep -c '"type":"train"' "$tmp/run/train_log.jsonl")" = 2 ] || fail "expected 2 steps in epoch 1"
 grep -q '"type":"validation"' "$tmp/run/train_log.jsonl" || fail "no validation record"
 grep -Eq '"ate_m":[0-9][0-9.eE+-]*[,}]' "$tmp/run/train_log.jsonl" || fail "validation without a numeric ATE"
+# sfvo_synth data has dense ground truth: the validation measures the flow against a zero field's.
+grep -Eq '"epe_zero/flow_fwd":[0-9][0-9.eE+-]*[,}]' "$tmp/run/train_log.jsonl" || fail "validation without epe_zero/flow_fwd"
 grep -q '"num_transformer_layers": 1' "$tmp/run/config.json" || fail "resolved config lacks the override"
 grep -q "warning" "$tmp/stderr" && fail "a rendered sequence gave a warning: $(cat "$tmp/stderr")"
 

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# tools/render_training_data.sh on a shrunk config: it renders the first training set's and the
+# first validation set's sequences under their own roots with each set's synthetic_frames, prints
+# the run's output_dir, keeps complete sequences, and refuses one of another length.
+# Usage: render_training_data_cli.sh SOURCE_DIR BUILD_DIR
+set -u
+source_dir="$1"; build="$2"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+render() {
+  SFVO_BUILD_DIR="$build" SFVO_TEXTURES="$source_dir/../shared/textures" bash "$source_dir/tools/render_training_data.sh" \
+    "$source_dir/configs/synthetic.json" --set data.samples.width=128 --set data.samples.height=64 \
+    --set "training.output_dir=$tmp/run" \
+    --set "data.train=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/train\", \"sequences\": [\"00\", \"01\"], \"synthetic_frames\": $1}]" \
+    --set "data.validation=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/val\", \"sequences\": [\"02\"], \"synthetic_frames\": 2}]"
+}
+out=$(render 3 2>"$tmp/stderr") || fail "render exited $?: $(cat "$tmp/stderr")"
+[ "$out" = "$tmp/run" ] || fail "printed '$out', expected the output_dir $tmp/run"
+for s in 00 01; do
+  [ "$(wc -l <"$tmp/train/poses/$s.txt")" = 3 ] || fail "train/$s: expected 3 poses"
+  [ -f "$tmp/train/sequences/$s/image_2/000002.png" ] || fail "train/$s: no colour frame 2"
+done
+[ "$(wc -l <"$tmp/val/poses/02.txt")" = 2 ] || fail "val/02: expected 2 poses under the validation set's own root"
+[ ! -e "$tmp/train/poses/02.txt" ] || fail "the validation sequence was rendered under the training root"
+# Seeds 101 + index: the two training sequences are different scenes.
+cmp -s "$tmp/train/sequences/00/image_2/000000.png" "$tmp/train/sequences/01/image_2/000000.png" && fail "00 and 01 are the same"
+
+before=$(stat -c %Y "$tmp/train/poses/00.txt")
+sleep 1
+render 3 >/dev/null 2>"$tmp/stderr" || fail "a second render exited $?: $(cat "$tmp/stderr")"
+[ "$(stat -c %Y "$tmp/train/poses/00.txt")" = "$before" ] || fail "a complete sequence was rendered again"
+
+render 4 >/dev/null 2>"$tmp/stderr"; code=$?
+[ "$code" = 2 ] || fail "another synthetic_frames: exit $code, expected 2"
+grep -q "$tmp/train/00 has 3 frames, the config asks for 4; remove it" "$tmp/stderr" || fail "message: $(cat "$tmp/stderr")"
+echo "render_training_data_cli: ok"
