@@ -5,8 +5,9 @@
 # sequence with two moving cars, the set's synthetic_frames frames (120 unless it says). A set whose
 # dataset is `euroc` gets EuRoC-layout sequences instead (names ending in their index, e.g.
 # SYNTH_03): 752x480 distorted gray images as in the real dataset, seed 201 + index, every third
-# with two moving boxes (120 frames are 6 s at 20 Hz). Complete sequences already there are kept;
-# one of another length is an error, not reused.
+# with two moving boxes (120 frames are 6 s at 20 Hz). The set's synthetic_texture_variants (0)
+# goes to sfvo_synth's --texture-variants. Complete sequences already there are kept; one of
+# another length or with other variants is an error, not reused.
 #
 #   tools/render_training_data.sh CONFIG [--set KEY=VALUE ...]   (prints the run's output_dir)
 #
@@ -30,9 +31,10 @@ for key in ("train", "validation"):
         for name in item["sequences"]:
             if (item["root"], name) in seen: continue
             seen.add((item["root"], name))
-            print(item["dataset"], item["root"], item["synthetic_frames"], s["width"], s["height"], name)')
+            print(item["dataset"], item["root"], item["synthetic_frames"], item["synthetic_texture_variants"],
+                  s["width"], s["height"], name)')
 output_dir=$(head -1 <<<"$plan")
-while read -r dataset root frames width height name; do
+while read -r dataset root frames variants width height name; do
   digits=${name##*[!0-9]}
   [ -n "$digits" ] || { echo "render_training_data.sh: sequence $name: expected a name ending in its index" >&2; exit 2; }
   index=$((10#$digits))
@@ -47,13 +49,18 @@ while read -r dataset root frames width height name; do
     rendered=$(wc -l 2>/dev/null <"$done_file" || echo 0)
     layout=(--layout kitti --seed $((101 + index)) --width "$width" --height "$height" --no-gray)
   fi
+  # The variants a sequence was rendered with (none before they existed, session 33).
+  stamp=$root/$name.texture_variants
   if [ -f "$done_file" ]; then
-    [ "$rendered" -eq "$frames" ] && continue
-    echo "render_training_data.sh: $root/$name has $rendered frames, the config asks for $frames; remove it" >&2
+    had=$(cat "$stamp" 2>/dev/null || echo 0)
+    [ "$rendered" -eq "$frames" ] && [ "$had" -eq "$variants" ] && continue
+    echo "render_training_data.sh: $root/$name has $rendered frames and $had texture variants," \
+      "the config asks for $frames and $variants; remove it" >&2
     exit 2
   fi
-  "$build/tools/sfvo_synth" --out "$root" --sequence "$name" "${layout[@]}" --frames "$frames" --dynamic "$dynamic" \
-    --textures "$textures" --threads 2 >/dev/null &
+  mkdir -p "$root"
+  { "$build/tools/sfvo_synth" --out "$root" --sequence "$name" "${layout[@]}" --frames "$frames" --dynamic "$dynamic" \
+      --textures "$textures" --texture-variants "$variants" --threads 2 >/dev/null && echo "$variants" >"$stamp"; } &
 done < <(tail -n +2 <<<"$plan")
 wait
 echo "$output_dir"

@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
       ("sequence", "sequence name (default 00 / SYNTH_01)", cxxopts::value<std::string>()->default_value(""))
       ("textures", "texture folder (repeatable; default ../shared/textures and opencv-doc's images)",
        cxxopts::value<std::vector<std::string>>())
+      ("texture-variants", "seeded variants of each photograph (crop, turn, mirror, channels, contrast, gamma)",
+       cxxopts::value<int>()->default_value("0"))
       ("threads", "render threads (0: all cores)", cxxopts::value<int>()->default_value("0"))
       ("no-antialias", "skip silhouette anti-aliasing")
       ("no-gray", "KITTI: skip the gray cameras image_0/image_1")
@@ -43,6 +45,7 @@ int main(int argc, char** argv) {
     options.dynamic_objects = args["dynamic"].as<int>();
     options.sequence = args["sequence"].as<std::string>();
     if (args.count("textures")) options.texture_folders = args["textures"].as<std::vector<std::string>>();
+    options.texture_variants = args["texture-variants"].as<int>();
     options.threads = args["threads"].as<int>();
     options.antialias = !args.count("no-antialias");
     options.gray = !args.count("no-gray");

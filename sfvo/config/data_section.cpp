@@ -12,6 +12,7 @@ std::vector<dataset::SequenceSet> read_sets(JsonObject& in, const std::string& k
     item.read("sequences", s.sequences);
     item.read("rig", s.rig);
     item.read("synthetic_frames", s.synthetic_frames);
+    item.read("synthetic_texture_variants", s.synthetic_texture_variants);
     item.finish();
     sets.push_back(std::move(s));
   }
@@ -27,6 +28,7 @@ Json write_sets(const std::vector<dataset::SequenceSet>& sets) {
     j["sequences"] = s.sequences;
     j["rig"] = s.rig;
     j["synthetic_frames"] = s.synthetic_frames;
+    j["synthetic_texture_variants"] = s.synthetic_texture_variants;
     a.push_back(j);
   }
   return a;

@@ -23,6 +23,8 @@ void DataOptions::validate() const {
       rule(s.dataset == "rig" || !s.root.empty(), at + ".root = \"\" violates set");
       rule(s.synthetic_frames >= 2,
            at + ".synthetic_frames = " + std::to_string(s.synthetic_frames) + " violates >= 2");
+      rule(s.synthetic_texture_variants >= 0 && s.synthetic_texture_variants <= 16,
+           at + ".synthetic_texture_variants = " + std::to_string(s.synthetic_texture_variants) + " violates 0 <= x <= 16");
     }
   };
   check_sets(train, "train");

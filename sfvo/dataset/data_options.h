@@ -19,6 +19,8 @@ struct SequenceSet {
   /// in the config so that a run's config.json says what its data was (sfvo_train reads only the
   /// files). Many short sequences show more scenes than a few long ones for the same rendering time.
   int synthetic_frames = 120;
+  /// Likewise, sfvo_synth's --texture-variants: seeded variants of each photograph (0: none).
+  int synthetic_texture_variants = 0;
 };
 
 /// The data of an experiment (config section `data`): what trains, what validates, and how the

@@ -53,7 +53,7 @@ TEST_CASE("loss.translation_weight and rotation_weight read and write back, the 
   CHECK(again.loss.terms.translation_weight == 1.0);
 }
 
-TEST_CASE("data sets' synthetic_frames reads, writes back and is validated", "[config][experiment]") {
+TEST_CASE("data sets' synthetic_frames and synthetic_texture_variants read, write back and are validated", "[config][experiment]") {
   const auto config = parse_experiment_config(
       Json::parse(R"({"data": {"train": [{"dataset": "euroc", "root": "r", "sequences": ["SYNTH_00"],)"
                   R"( "synthetic_frames": 24}, {"dataset": "euroc", "root": "r", "sequences": ["SYNTH_01"]}]}})"),
@@ -62,9 +62,15 @@ TEST_CASE("data sets' synthetic_frames reads, writes back and is validated", "[c
   CHECK(config.data.train[0].synthetic_frames == 24);
   CHECK(config.data.train[1].synthetic_frames == 120);  // every run before session 33 rendered 120
   CHECK(to_json(config)["data"]["train"][0]["synthetic_frames"] == 24);
+  CHECK(config.data.train[0].synthetic_texture_variants == 0);
+  CHECK(to_json(config)["data"]["train"][0]["synthetic_texture_variants"] == 0);
   const std::string path = write_config(
       R"({"data": {"train": [{"dataset": "euroc", "root": "r", "sequences": ["SYNTH_00"], "synthetic_frames": 1}]}})");
   CHECK_THROWS_WITH(load_experiment_config(path), Contains("data.train[0].synthetic_frames = 1 violates >= 2"));
+  const std::string variants = write_config(
+      R"({"data": {"train": [{"dataset": "euroc", "root": "r", "sequences": ["SYNTH_00"], "synthetic_texture_variants": 17}]}})");
+  CHECK_THROWS_WITH(load_experiment_config(variants),
+                    Contains("data.train[0].synthetic_texture_variants = 17 violates 0 <= x <= 16"));
 }
 
 TEST_CASE("an unknown top-level section is named with the registered sections", "[config][experiment]") {

@@ -6,6 +6,7 @@ sfvo_add_test(test_dataset
     test_euroc.cpp
     test_kitti.cpp
     test_renderer.cpp
+    test_texture_variants.cpp
     test_rig.cpp
     test_samples.cpp
     test_sequence_check.cpp

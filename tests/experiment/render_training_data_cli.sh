@@ -6,11 +6,12 @@
 set -u
 source_dir="$1"; build="$2"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-render() {
+render() {  # render FRAMES [VARIANTS [TRAIN_ROOT]]
+  local train="{\"dataset\": \"kitti-color\", \"root\": \"${3:-$tmp/train}\", \"sequences\": [\"00\", \"01\"],"
+  train+=" \"synthetic_frames\": $1, \"synthetic_texture_variants\": ${2:-0}}"
   SFVO_BUILD_DIR="$build" SFVO_TEXTURES="$source_dir/../shared/textures" bash "$source_dir/tools/render_training_data.sh" \
     "$source_dir/configs/synthetic.json" --set data.samples.width=128 --set data.samples.height=64 \
-    --set "training.output_dir=$tmp/run" \
-    --set "data.train=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/train\", \"sequences\": [\"00\", \"01\"], \"synthetic_frames\": $1}]" \
+    --set "training.output_dir=$tmp/run" --set "data.train=[$train]" \
     --set "data.validation=[{\"dataset\": \"kitti-color\", \"root\": \"$tmp/val\", \"sequences\": [\"02\"], \"synthetic_frames\": 2}]"
 }
 out=$(render 3 2>"$tmp/stderr") || fail "render exited $?: $(cat "$tmp/stderr")"
@@ -31,5 +32,15 @@ render 3 >/dev/null 2>"$tmp/stderr" || fail "a second render exited $?: $(cat "$
 
 render 4 >/dev/null 2>"$tmp/stderr"; code=$?
 [ "$code" = 2 ] || fail "another synthetic_frames: exit $code, expected 2"
-grep -q "$tmp/train/00 has 3 frames, the config asks for 4; remove it" "$tmp/stderr" || fail "message: $(cat "$tmp/stderr")"
+grep -q "$tmp/train/00 has 3 frames and 0 texture variants, the config asks for 4 and 0; remove it" "$tmp/stderr" ||
+  fail "message: $(cat "$tmp/stderr")"
+render 3 2 >/dev/null 2>"$tmp/stderr"; code=$?
+[ "$code" = 2 ] || fail "other texture variants: exit $code, expected 2"
+grep -q "has 3 frames and 0 texture variants, the config asks for 3 and 2" "$tmp/stderr" || fail "message: $(cat "$tmp/stderr")"
+
+# A set with variants renders with them: another picture from the same seed and geometry source.
+out=$(render 3 2 "$tmp/train_v" 2>"$tmp/stderr") || fail "render with variants exited $?: $(cat "$tmp/stderr")"
+[ "$(cat "$tmp/train_v/00.texture_variants")" = 2 ] || fail "no variants stamp"
+cmp -s "$tmp/train/sequences/00/image_2/000000.png" "$tmp/train_v/sequences/00/image_2/000000.png" &&
+  fail "texture variants left the image unchanged"
 echo "render_training_data_cli: ok"

@@ -9,7 +9,8 @@ SequenceSetup sequence_setup(const SynthOptions& options, double duration_s) {
   setup.scene.start_time_s = 0.0;
   setup.scene.end_time_s = duration_s;
   const auto folders = options.texture_folders.empty() ? default_texture_folders() : options.texture_folders;
-  setup.textures = std::make_shared<const TextureBank>(folders, options.seed);
+  setup.textures = std::make_shared<const TextureBank>(folders, options.seed, /*max_textures=*/12, /*max_side=*/512,
+                                                       options.texture_variants);
   setup.render.threads = options.threads;
   setup.render.antialias = options.antialias;
   return setup;

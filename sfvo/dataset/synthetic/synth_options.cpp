@@ -30,6 +30,8 @@ void SynthOptions::validate() const {
   check(dynamic_objects >= 0 && dynamic_objects <= 1000,
         "dynamic_objects = " + std::to_string(dynamic_objects) + " violates 0 <= dynamic_objects <= 1000");
   check(threads >= 0, "threads = " + std::to_string(threads) + " violates >= 0");
+  check(texture_variants >= 0 && texture_variants <= 16,
+        "texture_variants = " + std::to_string(texture_variants) + " violates 0 <= texture_variants <= 16");
   check(!sequence.empty() && sequence.find('/') == std::string::npos && sequence != "." && sequence != "..",
         "sequence = '" + sequence + "' violates a plain folder name");
   if (!problems.empty()) throw std::invalid_argument("SynthOptions: " + problems);

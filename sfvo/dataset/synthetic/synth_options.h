@@ -22,6 +22,8 @@ struct SynthOptions {
   std::string sequence;
   /// Texture folders; empty uses default_texture_folders().
   std::vector<std::string> texture_folders;
+  /// Seeded variants of each photograph in the texture bank (TextureBank); 0: none.
+  int texture_variants = 0;
   int threads = 0;
   bool antialias = true;
   /// KITTI: also render the gray cameras image_0/image_1 (the poses refer to cam0).

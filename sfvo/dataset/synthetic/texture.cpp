@@ -118,7 +118,38 @@ cv::Mat procedural_texture(uint64_t seed, int side) {
   return image;
 }
 
-TextureBank::TextureBank(const std::vector<std::string>& folders, uint64_t seed, int max_textures, int max_side) {
+cv::Mat make_texture_variant(const cv::Mat& bgr8, uint64_t seed) {
+  std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15u + 0x5bd1e995u);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  const int w = std::max(std::min(bgr8.cols, 128), static_cast<int>(bgr8.cols * uniform(0.5, 1.0)));
+  const int h = std::max(std::min(bgr8.rows, 128), static_cast<int>(bgr8.rows * uniform(0.5, 1.0)));
+  const int x = std::uniform_int_distribution<int>(0, bgr8.cols - w)(rng);
+  const int y = std::uniform_int_distribution<int>(0, bgr8.rows - h)(rng);
+  cv::Mat out = bgr8(cv::Rect(x, y, w, h)).clone();
+  const int turns = std::uniform_int_distribution<int>(0, 3)(rng);
+  if (turns > 0) {
+    const cv::RotateFlags flags[] = {cv::ROTATE_90_CLOCKWISE, cv::ROTATE_180, cv::ROTATE_90_COUNTERCLOCKWISE};
+    cv::rotate(out, out, flags[turns - 1]);
+  }
+  if (uniform(0.0, 1.0) < 0.5) cv::flip(out, out, 1);
+  std::vector<cv::Mat> channels;
+  cv::split(out, channels);
+  std::shuffle(channels.begin(), channels.end(), rng);
+  cv::merge(channels, out);
+  // Contrast about the mean, then gamma, through one lookup table.
+  const double contrast = uniform(0.6, 1.4), gamma = uniform(0.6, 1.6);
+  const double mean = cv::mean(out)[0] / 255.0;
+  cv::Mat table(1, 256, CV_8U);
+  for (int i = 0; i < 256; ++i) {
+    const double v = std::clamp(mean + contrast * (i / 255.0 - mean), 0.0, 1.0);
+    table.at<uchar>(i) = cv::saturate_cast<uchar>(255.0 * std::pow(v, gamma));
+  }
+  cv::LUT(out, table, out);
+  return out;
+}
+
+TextureBank::TextureBank(const std::vector<std::string>& folders, uint64_t seed, int max_textures, int max_side,
+                         int variants_per_photo) {
   std::vector<std::filesystem::path> files;
   for (const auto& folder : folders) {
     std::error_code ec;
@@ -135,7 +166,7 @@ TextureBank::TextureBank(const std::vector<std::string>& folders, uint64_t seed,
   std::mt19937_64 rng(seed ^ 0x7e47u);
   std::shuffle(files.begin(), files.end(), rng);
   for (const auto& file : files) {
-    if (static_cast<int>(textures_.size()) >= max_textures) break;
+    if (photo_count_ >= max_textures) break;
     cv::Mat image = cv::imread(file.string(), cv::IMREAD_COLOR);
     // Small, nearly flat or synthetic-looking images (logos, masks, charts) make poor surfaces.
     if (image.empty() || image.cols < 128 || image.rows < 128 || !looks_like_photo(file.filename().string())) continue;
@@ -145,8 +176,12 @@ TextureBank::TextureBank(const std::vector<std::string>& folders, uint64_t seed,
     const double scale = static_cast<double>(max_side) / std::max(image.cols, image.rows);
     if (scale < 1.0) cv::resize(image, image, cv::Size(), scale, scale, cv::INTER_AREA);
     textures_.emplace_back(image, file.filename().string());
+    ++photo_count_;
+    for (int k = 1; k <= variants_per_photo; ++k) {
+      const uint64_t variant_seed = seed * 7919u + static_cast<uint64_t>(photo_count_) * 131u + static_cast<uint64_t>(k);
+      textures_.emplace_back(make_texture_variant(image, variant_seed), file.filename().string() + "~" + std::to_string(k));
+    }
   }
-  photo_count_ = static_cast<int>(textures_.size());
   for (int i = 0; static_cast<int>(textures_.size()) < std::max(max_textures / 2, 4); ++i) {
     const uint64_t texture_seed = seed * 1000003u + static_cast<uint64_t>(i);
     textures_.emplace_back(procedural_texture(texture_seed, 256), "procedural_" + std::to_string(i));
