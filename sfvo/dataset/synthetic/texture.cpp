@@ -136,9 +136,10 @@ cv::Mat make_texture_variant(const cv::Mat& bgr8, uint64_t seed) {
   cv::split(out, channels);
   std::shuffle(channels.begin(), channels.end(), rng);
   cv::merge(channels, out);
-  // Contrast about the mean, then gamma, through one lookup table.
+  // Contrast about the mean of all channels, then gamma, through one lookup table.
   const double contrast = uniform(0.6, 1.4), gamma = uniform(0.6, 1.6);
-  const double mean = cv::mean(out)[0] / 255.0;
+  const cv::Scalar channel_means = cv::mean(out);
+  const double mean = (channel_means[0] + channel_means[1] + channel_means[2]) / (3.0 * 255.0);
   cv::Mat table(1, 256, CV_8U);
   for (int i = 0; i < 256; ++i) {
     const double v = std::clamp(mean + contrast * (i / 255.0 - mean), 0.0, 1.0);
