@@ -8,6 +8,7 @@
 # tools/gpu/solver_check.sh (no OpenCV). Output goes to ${OUT:-.device/out}.
 # SFVO_FULL_TESTS=0 skips the tests (a benchmark-only lease), =cuda runs only the [cuda] cases; SFVO_STAGES (comma-separated, default
 # all) picks the benchmark stages, so that one lease can be split over calls of 10 minutes.
+# SFVO_BUILD_TARGETS (space-separated) builds only those targets: what the training scripts need.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${OUT:-.device/out}
@@ -19,10 +20,12 @@ torch_prefix=$(python3 -c 'import torch; print(torch.utils.cmake_prefix_path)')
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
 python3 -c 'import torch; print("torch", torch.__version__, "cuda", torch.version.cuda)' | tee -a "$out/gpu.txt"
 build=build-gpu-full
+targets=()
+for target in ${SFVO_BUILD_TARGETS:-}; do targets+=(--target "$target"); done
 if ! cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_PREFIX_PATH="$torch_prefix;$deps;$PWD/.device/deps" -DOpenCV_DIR="$deps/lib/cmake/opencv4" \
     -DSFVO_SHARED_DIR="$PWD/.device/shared" -DCMAKE_CUDA_ARCHITECTURES=90 >"$out/configure.log" 2>&1 ||
-   ! cmake --build "$build" -j "$(nproc)" >"$out/build.log" 2>&1; then
+   ! cmake --build "$build" -j "$(nproc)" "${targets[@]}" >"$out/build.log" 2>&1; then
   echo "full build failed:"
   tail -30 "$out/configure.log"
   [ -f "$out/build.log" ] && grep -E "error|Error" -A5 "$out/build.log" | head -60
@@ -31,7 +34,7 @@ if ! cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   # without all three, once more.
   echo "again without sfvo_bench's profiler, unity batches and CUDA graphs"
   if ! cmake -S . -B "$build" -DSFVO_BENCH_PROFILER=OFF -DSFVO_UNITY_BUILD=OFF -DSFVO_ENABLE_CUDA_GRAPHS=OFF >>"$out/configure.log" 2>&1 ||
-     ! cmake --build "$build" -j "$(nproc)" >"$out/build.log" 2>&1; then
+     ! cmake --build "$build" -j "$(nproc)" "${targets[@]}" >"$out/build.log" 2>&1; then
     grep -E "error|Error" -A5 "$out/build.log" | head -40
     echo "falling back to tools/gpu/solver_check.sh (no OpenCV; the headline figures only)"
     SFVO_GPU_LEAN=${SFVO_GPU_LEAN:-2} exec bash tools/gpu/solver_check.sh
