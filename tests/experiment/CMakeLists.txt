@@ -19,5 +19,7 @@ if(TARGET sfvo_train AND TARGET sfvo_synth AND TARGET sfvo_export AND TARGET sfv
   # The script finds both programs where this build puts them: BUILD/train, BUILD/tools.
   add_test(NAME render_training_data_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_training_data_cli.sh
            ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  add_test(NAME carried_build_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/carried_build_cli.sh
+           ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 endif()
 target_compile_definitions(test_experiment PRIVATE SFVO_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/sfvo_synthetic_small.pt")

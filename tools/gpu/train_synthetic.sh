@@ -2,8 +2,9 @@
 # On the GPU machine, one call: renders the sfvo_synth training data a config names and trains it
 # for at most a wall-clock budget, then leaves the checkpoint (in 6 MB pieces: a larger file does not
 # come back) and run_files.tar (log, config, loss plot, stdout, checksum) in ${OUT:-.device/out}.
-# Join with `cat checkpoint.pt.part-* > checkpoint.pt` and check against checkpoint.sha256. Builds first (tools/gpu/full_check.sh
-# with no tests and no benchmarks) when build-gpu-full/ has no sfvo_train.
+# Join with `cat checkpoint.pt.part-* > checkpoint.pt` and check against checkpoint.sha256. Builds
+# the training programs first when build-gpu-full/ has no sfvo_train and no carried .device/gpu_bin
+# fits (tools/gpu/training_setup.sh); then training_binaries.tar.xz comes back too (8 files).
 #
 #   SFVO_TRAIN_SECONDS=420 bash tools/gpu/train_synthetic.sh configs/synthetic_small_long.json [--set KEY=VALUE ...]
 #   SFVO_CALL_SECONDS=560 bash tools/gpu/train_synthetic.sh CONFIG   (the call's whole budget; training_setup.sh)

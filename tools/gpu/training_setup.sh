@@ -1,7 +1,8 @@
 # Sourced by the GPU training scripts (train_synthetic.sh, train_ablation.sh) with their arguments
 # (CONFIG [--set KEY=VALUE ...]): sets `config`, `train_args` (the rest, for sfvo_train), `out` (the
 # folder that comes back from the call, ${OUT:-.device/out}), `build` (${SFVO_BUILD_DIR:-build-gpu-full},
-# built first by full_check.sh with no tests and no benchmarks when it has no sfvo_train), `start`
+# where full_check.sh builds the training programs alone when it has no sfvo_train, or a carried
+# build, below), `start`
 # and `data_output_dir`: the config's training.output_dir after tools/render_training_data.sh has
 # rendered its data from ${SFVO_TEXTURES:-.device/shared/textures}.
 #
@@ -29,24 +30,11 @@ train_args=("$@")
 out=${OUT:-.device/out}
 build=${SFVO_BUILD_DIR:-build-gpu-full}
 mkdir -p "$out"
-# What the training scripts run: train_ablation.sh strips its checkpoints.
-programs=(sfvo_train sfvo_synth sfvo_strip_checkpoint)
-# The build's inputs: a carried build of other sources is not used.
-source_hash() {
-  find sfvo train tools cmake CMakeLists.txt -type f \( -name '*.cpp' -o -name '*.h' -o -name '*.cu' -o -name '*.cuh' \
-    -o -name '*.cmake' -o -name CMakeLists.txt \) | LC_ALL=C sort | xargs sha256sum | sha256sum | cut -d' ' -f1
-}
-# A machine's first build took 140-185 s of a 590 s call (sessions 32-34). training_binaries.tar
-# brings the three programs back; extracted into .device/gpu_bin and carried, they spare the next
-# fresh machine the build, if they were built from these sources and still run there (the same
-# PyTorch, the same dependencies unpacked where full_check.sh puts them).
+# A build brought back from an earlier machine spares this one the build (carried_build.sh).
+source tools/gpu/carried_build.sh
 prebuilt=${SFVO_PREBUILT:-.device/gpu_bin}
 if [ -z "${SFVO_BUILD_DIR:-}" ] && [ ! -x "$build/train/sfvo_train" ] && [ -x "$prebuilt/train/sfvo_train" ]; then
-  deps=${TMPDIR:-/tmp}/sfvo_full_deps
-  if [ "$(cat "$prebuilt/source.sha256" 2>/dev/null)" = "$(source_hash)" ] &&
-     rm -rf "$deps" && mkdir -p "$deps" && tar -C "$deps" -xJf .device/full_deps.tar.xz &&
-     "$prebuilt/train/sfvo_train" --help >/dev/null 2>&1 && "$prebuilt/tools/sfvo_synth" --help >/dev/null 2>&1 &&
-     "$prebuilt/tools/sfvo_strip_checkpoint" --help >/dev/null 2>&1; then
+  if carried_build_usable "$prebuilt"; then
     build=$prebuilt
     echo "using the carried build in $prebuilt"
   else
@@ -54,14 +42,10 @@ if [ -z "${SFVO_BUILD_DIR:-}" ] && [ ! -x "$build/train/sfvo_train" ] && [ -x "$
   fi
 fi
 if [ ! -x "$build/train/sfvo_train" ]; then
-  SFVO_BUILD_TARGETS="${programs[*]}" SFVO_FULL_TESTS=0 SFVO_STAGES=none bash tools/gpu/full_check.sh \
+  SFVO_BUILD_TARGETS="${carried_programs[*]##*/}" SFVO_FULL_TESTS=0 SFVO_STAGES=none bash tools/gpu/full_check.sh \
     >"$out/build_stage.txt" 2>&1 || true
   tail -3 "$out/build_stage.txt"
-  if [ -x "$build/train/sfvo_train" ] && [ -x "$build/tools/sfvo_synth" ] && [ -x "$build/tools/sfvo_strip_checkpoint" ]; then
-    source_hash >"$build/source.sha256"
-    tar -C "$build" -cf - train/sfvo_train tools/sfvo_synth tools/sfvo_strip_checkpoint source.sha256 |
-      xz -1 >"$out/training_binaries.tar.xz"
-  fi
+  pack_carried_build "$build" "$out/training_binaries.tar.xz" || true
 fi
 start=$(date +%s)
 data_output_dir=$(SFVO_BUILD_DIR="$build" SFVO_TEXTURES=${SFVO_TEXTURES:-.device/shared/textures} \
