@@ -24,4 +24,6 @@ if(EXISTS /usr/bin/python3)
            ${PROJECT_SOURCE_DIR}/tools/results/results_table.py)
   add_test(NAME train_log_medians_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_log_medians_cli.sh /usr/bin/python3
            ${PROJECT_SOURCE_DIR}/tools/results/train_log_medians.py)
+  add_test(NAME correspondence_table_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/correspondence_table_cli.sh
+           /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/results/correspondence_table.py)
 endif()

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# tools/results/correspondence_table.py: one row per MODEL@SEQUENCE=FILE with each figure beside the
+# zero field's, and an error naming the file and key for a missing file or a non-finite figure.
+# Usage: correspondence_table_cli.sh PYTHON SCRIPT
+set -u
+python="$1"; script="$2"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+field() {  # field MEAN ZERO_MEAN MEDIAN ZERO_MEDIAN OUTLIERS ZERO_OUTLIERS BEATS
+  echo "{\"mean\": $1, \"zero_mean\": $2, \"median\": $3, \"zero_median\": $4, \"outlier_share\": $5,"
+  echo " \"zero_outlier_share\": $6, \"beats_zero_share\": $7, \"pair_errors\": [1, 2]}"
+}
+{
+  echo "{\"sequence\": \"euroc/SYNTH_01\", \"pairs\": 60, \"width\": 512, \"height\": 320, \"fields\": {"
+  echo "\"stereo_t\": $(field 0.4834 1.436 0.45 1.37 0.071 0.685 1.0),"
+  echo "\"flow_fwd\": $(field 0.7442 0.2801 0.3069 0.2784 0.106 0.0053 0.4333),"
+  echo "\"flow_bwd\": $(field 0.5178 0.2801 0.2717 0.2789 0.124 0.005 0.53)}}"
+} >"$tmp/a.json"
+"$python" "$script" textured@euroc_static="$tmp/a.json" >"$tmp/table.md" || fail "script failed"
+[ "$(wc -l <"$tmp/table.md")" = 3 ] || fail "expected header, rule and 1 row: $(cat "$tmp/table.md")"
+row='| textured | euroc_static | 60 | 0.483 (1.436) | 0.744 (0.280) | 0.307 (0.278) | 0.518 (0.280) | 0.272 (0.279) | 43 % | 10.6 % (0.5 %) | 12.4 % (0.5 %) |'
+grep -qxF "$row" "$tmp/table.md" || fail "row: $(tail -1 "$tmp/table.md")"
+
+sed 's/"zero_median": 0.2784/"zero_median": NaN/' "$tmp/a.json" >"$tmp/nan.json"
+if "$python" "$script" m@s="$tmp/nan.json" >/dev/null 2>"$tmp/err"; then fail "a NaN figure passed"; fi
+grep -q 'nan.json: fields.flow_fwd.zero_median: expected a finite number' "$tmp/err" || fail "error: $(cat "$tmp/err")"
+if "$python" "$script" m@s="$tmp/none.json" >/dev/null 2>"$tmp/err"; then fail "a missing file passed"; fi
+grep -q 'm@s: no file' "$tmp/err" || fail "error: $(cat "$tmp/err")"
+if "$python" "$script" m="$tmp/a.json" >/dev/null 2>"$tmp/err"; then fail "a label without @SEQUENCE passed"; fi
+echo '[1, 2]' >"$tmp/list.json"
+if "$python" "$script" m@s="$tmp/list.json" >/dev/null 2>"$tmp/err"; then fail "a list passed"; fi
+grep -q 'expected an object with "fields"' "$tmp/err" || fail "error: $(cat "$tmp/err")"
+echo "correspondence_table: ok"

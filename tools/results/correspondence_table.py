@@ -1,0 +1,67 @@
+"""Markdown table of sfvo_correspondence_error --json files: one row per model and sequence.
+
+Usage: correspondence_table.py MODEL@SEQUENCE=errors.json ...
+
+Each cell is a figure of the model's correspondences with the zero field's in brackets: the mean
+and the median over the pairs of each pair's mean end-point error at 1/8 (pixels of the 1/8 grid),
+and the share of outlier cells (off by more than 1 px at 1/8). The mean and the median both matter: a few pairs off by tens of pixels
+move the mean of 60 pairs above a zero field's while the median stays below it.
+"""
+import json
+import math
+import pathlib
+import sys
+
+FIELDS = ("stereo_t", "flow_fwd", "flow_bwd")
+
+
+def read_errors(label, path):
+    try:
+        errors = json.loads(pathlib.Path(path).read_text())
+    except FileNotFoundError:
+        raise SystemExit(f"correspondence_table.py: {label}: no file {path}")
+    except json.JSONDecodeError as error:
+        raise SystemExit(f"correspondence_table.py: {path}: not JSON ({error.msg})")
+    fields = errors.get("fields") if isinstance(errors, dict) else None
+    if not isinstance(fields, dict):
+        raise SystemExit(f"correspondence_table.py: {path}: expected an object with \"fields\"")
+    for name in FIELDS:
+        for key in ("mean", "zero_mean", "median", "zero_median", "outlier_share", "zero_outlier_share",
+                    "beats_zero_share"):
+            value = fields.get(name, {}).get(key)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise SystemExit(f"correspondence_table.py: {path}: fields.{name}.{key}: expected a finite number")
+    return errors
+
+
+def cell(field, key, zero_key, percent=False):
+    if percent:
+        return f"{100 * field[key]:.1f} % ({100 * field[zero_key]:.1f} %)"
+    return f"{field[key]:.3f} ({field[zero_key]:.3f})"
+
+
+def main(argv):
+    if not argv:
+        raise SystemExit(__doc__.strip().splitlines()[2])
+    header = ["model", "sequence", "pairs", "stereo_t mean", "flow_fwd mean", "flow_fwd median", "flow_bwd mean",
+              "flow_bwd median", "flow_fwd pairs below zero", "flow_fwd outliers", "flow_bwd outliers"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + " --- |" * len(header))
+    for entry in argv:
+        label, sep, path = entry.partition("=")
+        model, at, sequence = label.partition("@")
+        if not sep or not at or not model or not sequence:
+            raise SystemExit(f"correspondence_table.py: expected MODEL@SEQUENCE=FILE, got {entry!r}")
+        errors = read_errors(label, path)
+        f = errors["fields"]
+        cells = [model, sequence, str(errors.get("pairs", "?")), cell(f["stereo_t"], "mean", "zero_mean"),
+                 cell(f["flow_fwd"], "mean", "zero_mean"), cell(f["flow_fwd"], "median", "zero_median"),
+                 cell(f["flow_bwd"], "mean", "zero_mean"), cell(f["flow_bwd"], "median", "zero_median"),
+                 f"{100 * f['flow_fwd']['beats_zero_share']:.0f} %",
+                 cell(f["flow_fwd"], "outlier_share", "zero_outlier_share", percent=True),
+                 cell(f["flow_bwd"], "outlier_share", "zero_outlier_share", percent=True)]
+        print("| " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
