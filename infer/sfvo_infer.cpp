@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
       ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
       ("solver", "decoupled (paper Alg. 1) or coupled (Gauss-Newton)", cxxopts::value<std::string>()->default_value("decoupled"))
       ("iterations", "solver iterations per frame (warm-started)", cxxopts::value<int>()->default_value("10"))
+      ("no-warm-start-check", "keep the warm-started solution without also solving from the identity (one solve a frame fewer)")
       ("min-weight-mass", "a frame whose mean confidence is below this keeps the previous motion (0: never)",
        cxxopts::value<double>()->default_value("0.005"))
       ("scale", "classic: working resolution (0: auto, width <= 700 px)", cxxopts::value<double>()->default_value("0"))
@@ -126,6 +127,7 @@ int main(int argc, char** argv) {
     odometry_options.solver.iterations = args["iterations"].as<int>();
     odometry_options.min_weight_mass = args["min-weight-mass"].as<double>();
     odometry_options.covariance = !run.covariance_path.empty();
+    odometry_options.check_warm_start = !args.count("no-warm-start-check");
     // The synthetic ground truth belongs to KITTI's colour camera 2; the plain "kitti" kind opens gray.
     std::string kind = args["dataset"].as<std::string>();
     if (mode == "gt" && kind == "kitti") kind = "kitti-color";

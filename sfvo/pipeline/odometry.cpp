@@ -90,14 +90,11 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
   const auto R_init = to_tensor(R_prev);
   const auto t_init = torch::tensor({t_prev.x(), t_prev.y(), t_prev.z()}, torch::kFloat64).view({1, 3});
 
-  torch::Tensor R = R_init, t = t_init;
-  if (pair.R_next_cur.defined()) {
-    // The source solved (an exported model, warm-started from T_next_cur_ above).
-    result.solver_valid = pair.solution_valid;
-    R = pair.R_next_cur;
-    t = pair.t_next_cur;
-  } else if (result.correspondences >= options_.solver.min_correspondences) {
-    PnpProblem problem = confidence_problem;
+  const bool enough = result.correspondences >= options_.solver.min_correspondences;
+  // The problem the odometry's own solver gets: the learned weights, or the depth split of the
+  // confidence when the source has no translation weights.
+  PnpProblem problem = confidence_problem;
+  if (enough) {
     const bool learned_split = problem.forward.defined() ? problem.forward.translation_weights.defined()
                                                          : problem.backward.translation_weights.defined();
     if (options_.solver.mode == PnpMode::kDecoupled && !learned_split) {
@@ -108,11 +105,36 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
       if (problem.forward.defined()) split_by_depth(problem.forward, Z0, options_.depth_split_softness);
       if (problem.backward.defined()) split_by_depth(problem.backward, Z0, options_.depth_split_softness);
     }
-    torch::NoGradGuard no_grad;
+  }
+
+  torch::NoGradGuard no_grad;
+  torch::Tensor R = R_init, t = t_init;
+  if (pair.R_next_cur.defined()) {
+    // The source solved (an exported model, warm-started from T_next_cur_ above).
+    result.solver_valid = pair.solution_valid;
+    R = pair.R_next_cur;
+    t = pair.t_next_cur;
+  } else if (enough) {
     const auto solution = solver_->forward(problem, R_init, t_init);
     result.solver_valid = solution.valid.item<bool>();
     R = solution.R_next_cur;
     t = solution.t_next_cur;
+  }
+  if (options_.check_warm_start && enough && T_next_cur_.matrix() != Eigen::Matrix4d::Identity()) {
+    // A wrong motion must not seed every later frame. Session 34: after one pair whose backward
+    // flow was off by 8 px, 12 frames in a row came out more than 5 degrees wrong from flow no
+    // worse than elsewhere, each warm-started from the one before. The solve from the identity,
+    // on the same correspondences and weights, wins when its residual is lower.
+    const auto cold = solver_->forward(problem, to_tensor(Eigen::Matrix3d::Identity()),
+                                       torch::zeros({1, 3}, torch::kFloat64));
+    const bool cold_valid = cold.valid.item<bool>();
+    if (cold_valid && (!result.solver_valid || mean_angular_residual(confidence_problem, cold.R_next_cur, cold.t_next_cur) <
+                                                   mean_angular_residual(confidence_problem, R, t))) {
+      R = cold.R_next_cur;
+      t = cold.t_next_cur;
+      result.solver_valid = true;
+      result.warm_start_replaced = true;
+    }
   }
   result.timings.emplace_back("solve", watch.elapsed_s());
 

@@ -28,6 +28,10 @@ struct OdometryOptions {
   double min_weight_mass = 0.005;
   /// Compute the 6x6 pose covariance from the normal equations at the solution.
   bool covariance = true;
+  /// Also solve each frame from the identity and keep that solution when its confidence-weighted
+  /// residual is lower than the warm-started one's: a wrong motion then seeds one frame, not every
+  /// later one. Costs one more solve per frame.
+  bool check_warm_start = true;
   /// Throws std::invalid_argument naming every field that violates its rule.
   void validate() const;
 };
@@ -39,6 +43,7 @@ struct FrameResult {
   Eigen::Isometry3d T_next_cur;  ///< the motion used (the solver's, or the previous one when unhealthy)
   bool solver_valid = false;     ///< PnpSolution::valid
   bool healthy = false;          ///< solver valid, finite, and enough weight mass
+  bool warm_start_replaced = false;  ///< the solve from the identity had the lower residual
   int64_t correspondences = 0;   ///< forward + backward
   double weight_mass = 0.0;      ///< FramePair::weight_mass, in [0, 1]
   double residual_px = 0.0;      ///< confidence-weighted mean angular residual × fx of the sequence's images

@@ -163,10 +163,10 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
     }
     if (!options.health_path.empty()) {
       write_file_atomically(options.health_path, [&](std::ostream& out) {
-        out << "frame,solver_valid,healthy,correspondences,weight_mass,residual_px\n";
+        out << "frame,solver_valid,healthy,correspondences,weight_mass,residual_px,warm_start_replaced\n";
         for (const auto& r : results) {
           out << r.index << "," << r.solver_valid << "," << r.healthy << "," << r.correspondences << ","
-              << r.weight_mass << "," << r.residual_px << "\n";
+              << r.weight_mass << "," << r.residual_px << "," << r.warm_start_replaced << "\n";
         }
       });
     }
@@ -215,6 +215,7 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
     } else {
       ++summary.nonfinite_weight_frames;
     }
+    if (r.warm_start_replaced) ++summary.warm_starts_replaced;
     if (r.healthy) {
       ++summary.healthy_frames;
       summary.mean_residual_px += r.residual_px;
@@ -241,6 +242,7 @@ std::string to_string(const RunSummary& s) {
     out << "n/a";
   }
   if (s.nonfinite_weight_frames > 0) out << " (" << s.nonfinite_weight_frames << " pairs with non-finite weights)";
+  if (s.warm_starts_replaced > 0) out << ", " << s.warm_starts_replaced << " warm starts replaced";
   out << ", mean residual " << s.mean_residual_px
       << " px, " << std::setprecision(1) << (s.seconds > 0 ? pairs / s.seconds : 0.0) << " frames/s (";
   bool first = true;

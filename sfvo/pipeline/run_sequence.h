@@ -47,6 +47,7 @@ struct RunSummary {
   /// weights, or inputs far outside training); they are unhealthy and kept out of the mean.
   size_t nonfinite_weight_frames = 0;
   double mean_weight_mass = 0.0;  ///< over frame pairs with a finite weight mass
+  size_t warm_starts_replaced = 0;  ///< frame pairs solved better from the identity (check_warm_start)
   double mean_residual_px = 0.0;  ///< over healthy frames
   double seconds = 0.0;
   bool interrupted = false;

@@ -292,3 +292,74 @@ TEST_CASE("saving the ground truth of a sequence that has none is refused before
   CHECK_THROWS_WITH(run_sequence(*sequence, odometry, run),
                     Catch::Contains(root + "/gt.txt") && Catch::Contains("got none in"));
 }
+
+namespace {
+
+// Ground-truth correspondences, and from the second pair on a solution of its own 20 degrees off
+// in yaw: what a model returns when its warm-started solve ends in the wrong basin.
+class TrappedSolve : public CorrespondenceSource {
+ public:
+  explicit TrappedSolve(bool solve_wrong) : solve_wrong_(solve_wrong) {}
+  std::string name() const override { return "trapped"; }
+  FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override {
+    FramePair p = gt_.pair(sequence, i, timings);
+    if (i == 0) return p;
+    Eigen::Isometry3d T = sequence.T_w_c(i + 1).inverse() * sequence.T_w_c(i);
+    if (solve_wrong_) T.linear() = Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()) * T.linear();
+    const auto dtype = p.forward.points.scalar_type();
+    p.R_next_cur = torch::empty({1, 3, 3}, torch::kFloat64);
+    p.t_next_cur = torch::empty({1, 3}, torch::kFloat64);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) p.R_next_cur[0][r][c] = T.linear()(r, c);
+      p.t_next_cur[0][r] = T.translation()(r);
+    }
+    p.R_next_cur = p.R_next_cur.to(dtype);
+    p.t_next_cur = p.t_next_cur.to(dtype);
+    p.solution_valid = true;
+    return p;
+  }
+
+ private:
+  bool solve_wrong_;
+  GroundTruthCorrespondences gt_;
+};
+
+double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / M_PI;
+}
+
+}  // namespace
+
+TEST_CASE("odometry replaces a warm-started solution that a solve from the identity beats", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  const Eigen::Isometry3d truth = sequence->T_w_c(2).inverse() * sequence->T_w_c(1);
+  auto second_step = [&](bool check, bool solve_wrong) {
+    OdometryOptions options;
+    options.check_warm_start = check;
+    Odometry odometry(options, std::make_unique<TrappedSolve>(solve_wrong));
+    odometry.reset(0, sequence->T_w_c(0));
+    const auto first = odometry.step(*sequence);  // warm start: the identity, so nothing to check
+    REQUIRE(first.healthy);
+    CHECK_FALSE(first.warm_start_replaced);
+    return odometry.step(*sequence);
+  };
+  SECTION("a wrong solution is replaced by the identity's, which is right") {
+    const auto r = second_step(true, true);
+    CHECK(r.healthy);
+    CHECK(r.warm_start_replaced);
+    CHECK(rotation_error_deg(r.T_next_cur, truth) < 0.01);
+    CHECK((r.T_next_cur.translation() - truth.translation()).norm() < 1e-3);
+  }
+  SECTION("without the check the wrong solution stays") {
+    const auto r = second_step(false, true);
+    CHECK_FALSE(r.warm_start_replaced);
+    CHECK(rotation_error_deg(r.T_next_cur, truth) == Approx(20.0).margin(1e-3));
+  }
+  SECTION("a right solution stays right") {
+    const auto r = second_step(true, false);
+    CHECK(r.healthy);
+    CHECK(rotation_error_deg(r.T_next_cur, truth) < 0.01);
+    CHECK((r.T_next_cur.translation() - truth.translation()).norm() < 1e-3);
+  }
+}
