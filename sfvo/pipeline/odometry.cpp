@@ -1,6 +1,7 @@
 #include "sfvo/pipeline/odometry.h"
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -109,6 +110,7 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
 
   torch::NoGradGuard no_grad;
   torch::Tensor R = R_init, t = t_init;
+  std::optional<double> residual;  // of (R, t), once the warm-start check has measured it
   if (pair.R_next_cur.defined()) {
     // The source solved (an exported model, warm-started from T_next_cur_ above).
     result.solver_valid = pair.solution_valid;
@@ -127,13 +129,16 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
     // on the same correspondences and weights, wins when its residual is lower.
     const auto cold = solver_->forward(problem, to_tensor(Eigen::Matrix3d::Identity()),
                                        torch::zeros({1, 3}, torch::kFloat64));
-    const bool cold_valid = cold.valid.item<bool>();
-    if (cold_valid && (!result.solver_valid || mean_angular_residual(confidence_problem, cold.R_next_cur, cold.t_next_cur) <
-                                                   mean_angular_residual(confidence_problem, R, t))) {
-      R = cold.R_next_cur;
-      t = cold.t_next_cur;
-      result.solver_valid = true;
-      result.warm_start_replaced = true;
+    if (result.solver_valid) residual = mean_angular_residual(confidence_problem, R, t);
+    if (cold.valid.item<bool>()) {
+      const double cold_residual = mean_angular_residual(confidence_problem, cold.R_next_cur, cold.t_next_cur);
+      if (!residual || cold_residual < *residual) {
+        R = cold.R_next_cur;
+        t = cold.t_next_cur;
+        residual = cold_residual;
+        result.solver_valid = true;
+        result.warm_start_replaced = true;
+      }
     }
   }
   result.timings.emplace_back("solve", watch.elapsed_s());
@@ -153,7 +158,8 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
   result.healthy = result.solver_valid && finite && result.weight_mass >= options_.min_weight_mass;
   if (result.healthy) {
     watch.restart();
-    result.residual_px = mean_angular_residual(confidence_problem, R, t) * sequence.camera().fx;
+    // value_or would evaluate its argument, the residual's host syncs, even when it is known.
+    result.residual_px = (residual ? *residual : mean_angular_residual(confidence_problem, R, t)) * sequence.camera().fx;
     if (options_.covariance) {
       const auto cov = pose_covariance(confidence_problem, R, t);
       result.covariance_valid = cov.valid.item<bool>();
