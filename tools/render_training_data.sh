@@ -6,8 +6,9 @@
 # dataset is `euroc` gets EuRoC-layout sequences instead (names ending in their index, e.g.
 # SYNTH_03): 752x480 distorted gray images as in the real dataset, seed 201 + index, every third
 # with two moving boxes (120 frames are 6 s at 20 Hz). The set's synthetic_texture_variants (0)
-# goes to sfvo_synth's --texture-variants. Complete sequences already there are kept; one of
-# another length or with other variants is an error, not reused.
+# goes to sfvo_synth's --texture-variants, and its synthetic_textures (SFVO_TEXTURES when empty) to
+# --textures. Complete sequences already there are kept; one of another length or with other
+# variants is an error, not reused.
 #
 #   tools/render_training_data.sh CONFIG [--set KEY=VALUE ...]   (prints the run's output_dir)
 #
@@ -32,9 +33,10 @@ for key in ("train", "validation"):
             if (item["root"], name) in seen: continue
             seen.add((item["root"], name))
             print(item["dataset"], item["root"], item["synthetic_frames"], item["synthetic_texture_variants"],
-                  s["width"], s["height"], name)')
+                  s["width"], s["height"], name, item["synthetic_textures"])')
 output_dir=$(head -1 <<<"$plan")
-while read -r dataset root frames variants width height name; do
+renders=()
+while read -r dataset root frames variants width height name set_textures; do
   digits=${name##*[!0-9]}
   [ -n "$digits" ] || { echo "render_training_data.sh: sequence $name: expected a name ending in its index" >&2; exit 2; }
   index=$((10#$digits))
@@ -58,9 +60,17 @@ while read -r dataset root frames variants width height name; do
       "the config asks for $frames and $variants; remove it" >&2
     exit 2
   fi
+  # sfvo_synth tops a missing folder up with procedural textures: a typo would go unnoticed.
+  [ -d "${set_textures:-$textures}" ] ||
+    { echo "render_training_data.sh: $name: synthetic_textures / SFVO_TEXTURES ${set_textures:-$textures}: no such folder" >&2; exit 2; }
   mkdir -p "$root"
   { "$build/tools/sfvo_synth" --out "$root" --sequence "$name" "${layout[@]}" --frames "$frames" --dynamic "$dynamic" \
-      --textures "$textures" --texture-variants "$variants" --threads 2 >/dev/null && echo "$variants" >"$stamp"; } &
+      --textures "${set_textures:-$textures}" --texture-variants "$variants" --threads 2 >/dev/null && echo "$variants" >"$stamp"; } &
+  renders+=("$!:$root/$name")
 done < <(tail -n +2 <<<"$plan")
-wait
+failed=0
+for render in ${renders[@]+"${renders[@]}"}; do
+  wait "${render%%:*}" || { echo "render_training_data.sh: sfvo_synth failed for ${render#*:}" >&2; failed=1; }
+done
+[ "$failed" = 0 ] || exit 1
 echo "$output_dir"

@@ -13,6 +13,7 @@ std::vector<dataset::SequenceSet> read_sets(JsonObject& in, const std::string& k
     item.read("rig", s.rig);
     item.read("synthetic_frames", s.synthetic_frames);
     item.read("synthetic_texture_variants", s.synthetic_texture_variants);
+    item.read("synthetic_textures", s.synthetic_textures);
     item.finish();
     sets.push_back(std::move(s));
   }
@@ -29,6 +30,7 @@ Json write_sets(const std::vector<dataset::SequenceSet>& sets) {
     j["rig"] = s.rig;
     j["synthetic_frames"] = s.synthetic_frames;
     j["synthetic_texture_variants"] = s.synthetic_texture_variants;
+    j["synthetic_textures"] = s.synthetic_textures;
     a.push_back(j);
   }
   return a;

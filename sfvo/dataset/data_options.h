@@ -21,6 +21,9 @@ struct SequenceSet {
   int synthetic_frames = 120;
   /// Likewise, sfvo_synth's --texture-variants: seeded variants of each photograph (0: none).
   int synthetic_texture_variants = 0;
+  /// Likewise, sfvo_synth's --textures: the folder of photographs the set's surfaces come from
+  /// ("": the render script's SFVO_TEXTURES, by default ../shared/textures).
+  std::string synthetic_textures{};
 };
 
 /// The data of an experiment (config section `data`): what trains, what validates, and how the

@@ -53,10 +53,11 @@ TEST_CASE("loss.translation_weight and rotation_weight read and write back, the 
   CHECK(again.loss.terms.translation_weight == 1.0);
 }
 
-TEST_CASE("data sets' synthetic_frames and synthetic_texture_variants read, write back and are validated", "[config][experiment]") {
+TEST_CASE("data sets' synthetic_frames, _texture_variants and _textures read, write back and are validated", "[config][experiment]") {
   const auto config = parse_experiment_config(
       Json::parse(R"({"data": {"train": [{"dataset": "euroc", "root": "r", "sequences": ["SYNTH_00"],)"
-                  R"( "synthetic_frames": 24}, {"dataset": "euroc", "root": "r", "sequences": ["SYNTH_01"]}]}})"),
+                  R"( "synthetic_frames": 24, "synthetic_textures": "photos/wide"},)"
+                  R"( {"dataset": "euroc", "root": "r", "sequences": ["SYNTH_01"]}]}})"),
       "e.json");
   REQUIRE(config.data.train.size() == 2);
   CHECK(config.data.train[0].synthetic_frames == 24);
@@ -64,6 +65,9 @@ TEST_CASE("data sets' synthetic_frames and synthetic_texture_variants read, writ
   CHECK(to_json(config)["data"]["train"][0]["synthetic_frames"] == 24);
   CHECK(config.data.train[0].synthetic_texture_variants == 0);
   CHECK(to_json(config)["data"]["train"][0]["synthetic_texture_variants"] == 0);
+  CHECK(config.data.train[0].synthetic_textures == "photos/wide");
+  CHECK(config.data.train[1].synthetic_textures.empty());  // the render script's default folder
+  CHECK(to_json(config)["data"]["train"][0]["synthetic_textures"] == "photos/wide");
   const std::string path = write_config(
       R"({"data": {"train": [{"dataset": "euroc", "root": "r", "sequences": ["SYNTH_00"], "synthetic_frames": 1}]}})");
   CHECK_THROWS_WITH(load_experiment_config(path), Contains("data.train[0].synthetic_frames = 1 violates >= 2"));

@@ -6,9 +6,9 @@
 set -u
 source_dir="$1"; build="$2"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-render() {  # render FRAMES [VARIANTS [TRAIN_ROOT]]
+render() {  # render FRAMES [VARIANTS [TRAIN_ROOT [TEXTURES]]]
   local train="{\"dataset\": \"kitti-color\", \"root\": \"${3:-$tmp/train}\", \"sequences\": [\"00\", \"01\"],"
-  train+=" \"synthetic_frames\": $1, \"synthetic_texture_variants\": ${2:-0}}"
+  train+=" \"synthetic_frames\": $1, \"synthetic_texture_variants\": ${2:-0}, \"synthetic_textures\": \"${4:-}\"}"
   SFVO_BUILD_DIR="$build" SFVO_TEXTURES="$source_dir/../shared/textures" bash "$source_dir/tools/render_training_data.sh" \
     "$source_dir/configs/synthetic.json" --set data.samples.width=128 --set data.samples.height=64 \
     --set "training.output_dir=$tmp/run" --set "data.train=[$train]" \
@@ -43,4 +43,16 @@ out=$(render 3 2 "$tmp/train_v" 2>"$tmp/stderr") || fail "render with variants e
 [ "$(cat "$tmp/train_v/00.texture_variants")" = 2 ] || fail "no variants stamp"
 cmp -s "$tmp/train/sequences/00/image_2/000000.png" "$tmp/train_v/sequences/00/image_2/000000.png" &&
   fail "texture variants left the image unchanged"
+
+# A set's synthetic_textures replaces SFVO_TEXTURES for its renders; a missing folder is refused
+# (sfvo_synth would fill in procedural textures unnoticed).
+mkdir -p "$tmp/one_photo"
+cp "$source_dir/../shared/textures/baboon.jpg" "$tmp/one_photo/"
+out=$(render 3 0 "$tmp/train_t" "$tmp/one_photo" 2>"$tmp/stderr") || fail "render with synthetic_textures exited $?: $(cat "$tmp/stderr")"
+cmp -s "$tmp/train/sequences/00/image_2/000000.png" "$tmp/train_t/sequences/00/image_2/000000.png" &&
+  fail "synthetic_textures left the image unchanged"
+render 3 0 "$tmp/train_m" "$tmp/no_such_folder" >/dev/null 2>"$tmp/stderr"; code=$?
+[ "$code" = 2 ] || fail "a missing synthetic_textures folder: exit $code, expected 2"
+grep -q "00: synthetic_textures / SFVO_TEXTURES $tmp/no_such_folder: no such folder" "$tmp/stderr" || fail "message: $(cat "$tmp/stderr")"
+[ ! -e "$tmp/train_m/poses/00.txt" ] || fail "rendered from a missing folder"
 echo "render_training_data_cli: ok"
