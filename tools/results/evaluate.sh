@@ -12,7 +12,8 @@
 # the runs whose JSON is already in OUT_DIR and evaluates their trajectories again (an interrupted
 # evaluation, rows added to a table, or a newer sfvo_eval). `tools/results/results_table.py --axes
 # OUT_DIR` gives the same runs' RPE by camera axis (biases, and yaw traded against sideways motion).
-# Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_SEQUENCES (which of
+# Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_MODEL_ARGS (more
+# sfvo_infer flags for every model row, split at spaces), SFVO_RESULTS_SEQUENCES (which of
 # the sequences below; default the two KITTI-layout ones every earlier table used; the _b and _c
 # ones are four more of the same kind, the _d ones two more),
 # SFVO_RESULTS_TEXTURES (the held-out texture folder; default opencv-doc's images that show no
@@ -141,6 +142,8 @@ for spec in "${sequences[@]}"; do
   run classic "$name" "$layout" --correspondence classic
   still "$name" "$layout"
   run gt "$name" "$layout" --correspondence gt
-  for entry in "$@"; do run "${entry%%=*}" "$name" "$layout" --correspondence model --model "${entry#*=}"; done
+  for entry in "$@"; do
+    run "${entry%%=*}" "$name" "$layout" --correspondence model --model "${entry#*=}" ${SFVO_RESULTS_MODEL_ARGS:-}
+  done
 done
 /usr/bin/python3 tools/results/results_table.py "$out"
