@@ -55,6 +55,12 @@ int main(int argc, char** argv) {
       ("max-frames", "process at most N frames (0: all)", cxxopts::value<size_t>()->default_value("0"))
       ("solver", "decoupled (paper Alg. 1) or coupled (Gauss-Newton)", cxxopts::value<std::string>()->default_value("decoupled"))
       ("iterations", "solver iterations per frame (warm-started)", cxxopts::value<int>()->default_value("10"))
+      ("flow-consistency", "model: zero the weights of pixels whose forward and backward flow disagree (the "
+                           "forward-backward check; an extension beyond the paper)")
+      ("flow-consistency-alpha1", "the check's tolerance as a share of the flows' squared lengths",
+       cxxopts::value<double>()->default_value("0.01"))
+      ("flow-consistency-alpha2", "the check's constant tolerance, squared pixels at 1/8",
+       cxxopts::value<double>()->default_value("0.5"))
       ("no-warm-start-check", "keep the warm-started solution without also solving from the identity (one solve a frame fewer)")
       ("min-weight-mass", "a frame whose mean confidence is below this keeps the previous motion (0: never)",
        cxxopts::value<double>()->default_value("0.005"))
@@ -82,6 +88,9 @@ int main(int argc, char** argv) {
     source.cuda_graph = args.count("cuda-graph") > 0;
     source.classic_scale = args["scale"].as<double>();
     source.max_points = args["max-points"].as<int64_t>();
+    source.check_flow_consistency = args.count("flow-consistency") > 0;
+    source.flow_consistency.alpha1 = args["flow-consistency-alpha1"].as<double>();
+    source.flow_consistency.alpha2 = args["flow-consistency-alpha2"].as<double>();
     sfvo::pipeline::check_correspondence_choice(mode, source);
     if (device == "cuda" && !torch::cuda::is_available()) {
       throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");

@@ -1,6 +1,7 @@
 sfvo_add_library(sfvo_geometry
   SOURCES
     dense_correspondences.cpp
+    flow_consistency.cpp
     projection.cpp
     se3.cpp
     so3.cpp

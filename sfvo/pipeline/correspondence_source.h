@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 #include <torch/torch.h>
 
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -33,6 +34,10 @@ struct FramePair {
   /// The summed confidence of both directions over all 2·H·W pixels, before any subsampling: the
   /// share of the image the source trusts, in [0, 1].
   double weight_mass = 0.0;
+  /// The shares of frame t's and frame t+1's pixels whose flow passes the forward-backward check
+  /// (flow_consistency.h), in [0, 1]; NaN from a source that does not measure it (classic, gt).
+  double flow_consistent_forward = std::numeric_limits<double>::quiet_NaN();
+  double flow_consistent_backward = std::numeric_limits<double>::quiet_NaN();
   /// Forward confidence per pixel of frame t at that resolution, CV_32FC1 in [0, 1] (0 invalid),
   /// and frame t's left image there (CV_8UC1 or CV_8UC3), for the --save-confidence overlays.
   cv::Mat confidence;

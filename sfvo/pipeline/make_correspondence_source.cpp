@@ -1,5 +1,8 @@
 #include "sfvo/pipeline/make_correspondence_source.h"
 
+#include <cmath>
+#include <utility>
+
 #include "sfvo/core/error.h"
 #include "sfvo/pipeline/classic_correspondences.h"
 #include "sfvo/pipeline/cuda_graph_network.h"
@@ -17,6 +20,15 @@ void check_correspondence_choice(const std::string& kind, const CorrespondenceSo
     throw InputError("--cuda-graph: expected --device cuda and " + flag + " model, got --device " +
                      settings.device.str() + " and " + flag + " " + kind);
   }
+  if (settings.check_flow_consistency && kind != "model") {
+    throw InputError("--flow-consistency: expected " + flag + " model (it checks a model's flow), got " + flag + " " + kind);
+  }
+  for (const auto& [name, value] : {std::pair{"--flow-consistency-alpha1", settings.flow_consistency.alpha1},
+                                    std::pair{"--flow-consistency-alpha2", settings.flow_consistency.alpha2}}) {
+    if (!(std::isfinite(value) && value >= 0)) {
+      throw InputError(std::string(name) + ": expected a finite value >= 0, got " + std::to_string(value));
+    }
+  }
 }
 
 std::unique_ptr<CorrespondenceSource> make_correspondence_source(const std::string& kind,
@@ -32,6 +44,8 @@ std::unique_ptr<CorrespondenceSource> make_correspondence_source(const std::stri
     options.size_divisor = static_cast<int>(model->size_divisor);
     options.min_disparity = model->min_disparity;
     options.device = settings.device;
+    options.check_flow_consistency = settings.check_flow_consistency;
+    options.flow_consistency = settings.flow_consistency;
     auto network = torchscript_network(*model);
     if (settings.cuda_graph) network = cuda_graph_network(network);
     return std::make_unique<NetworkCorrespondences>(network, options);

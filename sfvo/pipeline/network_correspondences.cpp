@@ -8,6 +8,7 @@
 #include "sfvo/core/timer.h"
 #include "sfvo/dataset/image_io.h"
 #include "sfvo/geometry/dense_correspondences.h"
+#include "sfvo/geometry/flow_consistency.h"
 #include "sfvo/pipeline/cv_tensor.h"
 
 namespace sfvo::pipeline {
@@ -25,6 +26,11 @@ void NetworkCorrespondencesOptions::validate() const {
        "model correspondences: height = " + std::to_string(height) + " violates 0 or a multiple of " +
            std::to_string(size_divisor));
   rule(min_disparity > 0, "model correspondences: min_disparity violates > 0");
+  try {
+    flow_consistency.validate();
+  } catch (const std::invalid_argument& e) {
+    rule(false, std::string("model correspondences: ") + e.what());
+  }
   if (!problems.empty()) throw std::invalid_argument(problems);
 }
 
@@ -103,25 +109,44 @@ FramePair NetworkCorrespondences::pair(const dataset::StereoSequence& sequence, 
   const auto dense = dense_correspondences(cpu(fields.disparity_t), cpu(fields.disparity_t1), cpu(fields.flow_forward),
                                            cpu(fields.flow_backward), cpu(fields.intrinsics),
                                            torch::tensor({camera.baseline_m}, torch::kFloat64), options_.min_disparity);
-  auto direction = [&](const DenseDirection& d, const torch::Tensor& rotation, const torch::Tensor& translation) {
-    const auto t = translation.defined() ? cpu(translation).flatten(1) : torch::Tensor();  // [1, h*w]
-    return compact_direction(d.points, d.bearings, d.valid, cpu(rotation).flatten(1), 0, t);
-  };
   FramePair out;
-  out.forward = direction(dense.forward, fields.rotation_forward, fields.translation_forward);
-  out.backward = direction(dense.backward, fields.rotation_backward, fields.translation_backward);
+  // Measured with the check off too, so that the health file shows which pairs it would touch.
+  const auto consistency = flow_consistency(cpu(fields.flow_forward), cpu(fields.flow_backward), options_.flow_consistency);
+  out.flow_consistent_forward = consistency.forward_share.item<double>();
+  out.flow_consistent_backward = consistency.backward_share.item<double>();
+  // The four maps as the solver gets them, [1, h*w] float64 (translation undefined for a coupled
+  // model): with the check, zero where the flow is inconsistent. `where`, not a product, so that
+  // the zeroed weights are exact.
+  bool removed_weight = false;
+  auto weights = [&](const torch::Tensor& map, const torch::Tensor& consistent, const DenseDirection& d) {
+    if (!map.defined()) return torch::Tensor();
+    const auto all = cpu(map).flatten(1);
+    if (!options_.check_flow_consistency) return all;
+    const auto keep = consistent.flatten(1);  // [1, h*w]
+    removed_weight = removed_weight || (d.valid & ~keep & (all != 0)).any().item<bool>();
+    return torch::where(keep, all, torch::zeros_like(all));
+  };
+  const auto rotation_fw = weights(fields.rotation_forward, consistency.forward, dense.forward);
+  const auto translation_fw = weights(fields.translation_forward, consistency.forward, dense.forward);
+  const auto rotation_bw = weights(fields.rotation_backward, consistency.backward, dense.backward);
+  const auto translation_bw = weights(fields.translation_backward, consistency.backward, dense.backward);
+  out.forward = compact_direction(dense.forward.points, dense.forward.bearings, dense.forward.valid, rotation_fw, 0,
+                                  translation_fw);
+  out.backward = compact_direction(dense.backward.points, dense.backward.bearings, dense.backward.valid, rotation_bw, 0,
+                                   translation_bw);
   const int64_t gh = fields.disparity_t.size(2), gw = fields.disparity_t.size(3);
   out.camera = camera.scaled(static_cast<double>(gw) / w, static_cast<double>(gh) / h);
   // The share of the image the model trusts: the mean of the rotation maps over valid pixels of both frames.
   const auto mass = [&](const torch::Tensor& map, const DenseDirection& d) {
-    return (cpu(map).flatten(1) * d.valid.to(torch::kFloat64)).mean().item<double>();
+    return (map * d.valid.to(torch::kFloat64)).mean().item<double>();
   };
-  out.weight_mass = 0.5 * (mass(fields.rotation_forward, dense.forward) + mass(fields.rotation_backward, dense.backward));
-  const auto confidence = (cpu(fields.rotation_forward).view({gh, gw}) * dense.forward.valid[0].view({gh, gw}).to(torch::kFloat64))
+  out.weight_mass = 0.5 * (mass(rotation_fw, dense.forward) + mass(rotation_bw, dense.backward));
+  const auto confidence = (rotation_fw.view({gh, gw}) * dense.forward.valid[0].view({gh, gw}).to(torch::kFloat64))
                               .to(torch::kFloat32);
   cv::resize(tensor_to_mat(confidence), out.confidence, a.left.size(), 0, 0, cv::INTER_NEAREST);
   out.image = a.left;
-  if (fields.R_next_cur.defined()) {
+  // The model's own solve used the weights the check took away: the odometry solves again instead.
+  if (fields.R_next_cur.defined() && !removed_weight) {
     out.R_next_cur = cpu(fields.R_next_cur);
     out.t_next_cur = cpu(fields.t_next_cur);
     out.solution_valid = fields.pose_valid.to(torch::kCPU).all().item<bool>();

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 
+#include "sfvo/geometry/flow_consistency.h"
 #include "sfvo/pipeline/correspondence_source.h"
 
 namespace sfvo::pipeline {
@@ -56,7 +57,16 @@ struct NetworkCorrespondencesOptions {
   int size_divisor = 32;
   /// Pixels with less 1/8 disparity carry no depth.
   double min_disparity = 0.1;
+  /// Zero both weights of each pixel whose flow fails the forward-backward check (an extension
+  /// beyond the paper): a flow off by several pixels in one direction, which the confidence head
+  /// need not notice, then leaves no weight behind. A model that solves inside solved on the
+  /// unchecked weights, so its solution is dropped whenever the check removed weight, and the
+  /// odometry solves instead. The consistent shares are measured either way.
+  bool check_flow_consistency = false;
+  /// The check's thresholds, in the 1/8 grid's pixels.
+  FlowConsistencyOptions flow_consistency;
   torch::Device device = torch::kCPU;
+  /// Throws std::invalid_argument naming every field that violates its rule.
   void validate() const;
 };
 

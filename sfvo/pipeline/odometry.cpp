@@ -80,6 +80,8 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
   const int64_t n_f = pair.forward.points.size(1), n_b = pair.backward.points.size(1);
   result.correspondences = n_f + n_b;
   result.weight_mass = pair.weight_mass;
+  result.flow_consistent_forward = pair.flow_consistent_forward;
+  result.flow_consistent_backward = pair.flow_consistent_backward;
 
   // The confidence-only problem (the covariance's noise model and the residual's weights).
   PnpProblem confidence_problem;

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <torch/torch.h>
 
+#include <limits>
 #include <memory>
 
 #include "sfvo/pipeline/correspondence_source.h"
@@ -46,6 +47,9 @@ struct FrameResult {
   bool warm_start_replaced = false;  ///< the solve from the identity had the lower residual
   int64_t correspondences = 0;   ///< forward + backward
   double weight_mass = 0.0;      ///< FramePair::weight_mass, in [0, 1]
+  /// FramePair::flow_consistent_forward and _backward (NaN where the source does not measure them).
+  double flow_consistent_forward = std::numeric_limits<double>::quiet_NaN();
+  double flow_consistent_backward = std::numeric_limits<double>::quiet_NaN();
   double residual_px = 0.0;      ///< confidence-weighted mean angular residual × fx of the sequence's images
   /// 6x6 covariance of (rotation, translation) of T_next_cur, left perturbation (pose_covariance.h);
   /// zero when not computed or not valid.

@@ -163,10 +163,12 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
     }
     if (!options.health_path.empty()) {
       write_file_atomically(options.health_path, [&](std::ostream& out) {
-        out << "frame,solver_valid,healthy,correspondences,weight_mass,residual_px,warm_start_replaced\n";
+        out << "frame,solver_valid,healthy,correspondences,weight_mass,residual_px,warm_start_replaced,"
+               "flow_consistent_fw,flow_consistent_bw\n";
         for (const auto& r : results) {
           out << r.index << "," << r.solver_valid << "," << r.healthy << "," << r.correspondences << ","
-              << r.weight_mass << "," << r.residual_px << "," << r.warm_start_replaced << "\n";
+              << r.weight_mass << "," << r.residual_px << "," << r.warm_start_replaced << ","
+              << r.flow_consistent_forward << "," << r.flow_consistent_backward << "\n";
         }
       });
     }

@@ -27,7 +27,8 @@ struct RunOptions {
   /// Per frame: "frame valid c00 c01 ... c05 c11 ... c55", the 21 upper-triangle entries row by
   /// row of the 6x6 covariance of T_next_cur in the order (rx, ry, rz, tx, ty, tz), rad and m.
   std::string covariance_path;
-  /// Per frame: CSV "frame,solver_valid,healthy,correspondences,weight_mass,residual_px".
+  /// Per frame: CSV "frame,solver_valid,healthy,correspondences,weight_mass,residual_px,
+  /// warm_start_replaced,flow_consistent_fw,flow_consistent_bw" (the last two nan where not measured).
   std::string health_path;
   /// Forward confidence of each frame pair as a colour overlay on frame t: DIR/<t, 6 digits>.png.
   std::string confidence_dir;

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <limits>
+
 #include "sfvo/core/error.h"
 #include "sfvo/dataset/open_sequence.h"
 #include "sfvo/pipeline/make_correspondence_source.h"
@@ -42,4 +44,19 @@ TEST_CASE("make_correspondence_source refuses unknown kinds, a model kind withou
   settings.device = torch::Device("cuda");
   CHECK_NOTHROW(check_correspondence_choice("model", settings));
   CHECK_THROWS_AS(check_correspondence_choice("gt", settings), InputError);
+}
+
+TEST_CASE("make_correspondence_source refuses the flow check for a source without flow and a negative threshold",
+          "[pipeline][flow_consistency]") {
+  CorrespondenceSourceSettings settings;
+  settings.check_flow_consistency = true;
+  CHECK_THROWS_WITH(check_correspondence_choice("classic", settings),
+                    Catch::Contains("--flow-consistency") && Catch::Contains("got --correspondence classic"));
+  CHECK_NOTHROW(check_correspondence_choice("model", settings));
+  settings.flow_consistency.alpha2 = -0.5;
+  CHECK_THROWS_WITH(check_correspondence_choice("model", settings),
+                    Catch::Contains("--flow-consistency-alpha2") && Catch::Contains("-0.5"));
+  settings.flow_consistency.alpha2 = 0.5;
+  settings.flow_consistency.alpha1 = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_AS(check_correspondence_choice("model", settings), InputError);
 }

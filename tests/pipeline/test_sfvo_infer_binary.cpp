@@ -83,6 +83,16 @@ TEST_CASE("sfvo_infer gt mode writes the trajectory, timings, health, covariance
   CHECK((estimate.position(5) - gt.position(5)).norm() < 0.01);
   CHECK(count_lines(out + "/timing.csv") == 6);  // header + 5 frame pairs
   CHECK(count_lines(out + "/health.csv") == 6);
+  {
+    // The flow check's shares are a model's: gt mode leaves them nan.
+    std::ifstream health(out + "/health.csv");
+    std::string header, first;
+    std::getline(health, header);
+    std::getline(health, first);
+    CHECK(header == "frame,solver_valid,healthy,correspondences,weight_mass,residual_px,warm_start_replaced,"
+                    "flow_consistent_fw,flow_consistent_bw");
+    CHECK_THAT(first, Catch::EndsWith(",nan,nan"));
+  }
   CHECK(count_lines(out + "/cov.txt") == 5);
   std::ifstream cov(out + "/cov.txt");
   std::string line;
@@ -277,6 +287,14 @@ TEST_CASE("sfvo_infer usage errors exit with code 2", "[pipeline][infer]") {
   const auto graph_on_cpu = run_infer("--correspondence gt --cuda-graph --root " + data.root + " --sequence 00 --out /tmp/u.txt");
   CHECK(graph_on_cpu.exit_code == 2);
   CHECK_THAT(graph_on_cpu.output, Catch::Contains("--cuda-graph") && Catch::Contains("--device cuda"));
+  const auto check_without_flow = run_infer("--correspondence gt --flow-consistency --root " + data.root +
+                                            " --sequence 00 --out /tmp/u.txt");
+  CHECK(check_without_flow.exit_code == 2);
+  CHECK_THAT(check_without_flow.output, Catch::Contains("--flow-consistency: expected --correspondence model"));
+  const auto negative_alpha = run_infer("--correspondence gt --flow-consistency-alpha1 -1 --root " + data.root +
+                                        " --sequence 00 --out /tmp/u.txt");
+  CHECK(negative_alpha.exit_code == 2);
+  CHECK_THAT(negative_alpha.output, Catch::Contains("--flow-consistency-alpha1"));
   if (!torch::cuda::is_available()) {
     const auto cuda = run_infer("--correspondence gt --device cuda --root " + data.root + " --sequence 00 --out /tmp/u.txt");
     CHECK(cuda.exit_code == 2);
