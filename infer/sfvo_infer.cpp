@@ -64,6 +64,9 @@ int main(int argc, char** argv) {
       ("no-warm-start-check", "keep the warm-started solution without also solving from the identity (one solve a frame fewer)")
       ("min-weight-mass", "a frame whose mean confidence is below this keeps the previous motion (0: never)",
        cxxopts::value<double>()->default_value("0.005"))
+      ("min-flow-consistency", "model: a frame whose forward or backward flow is consistent on a smaller share "
+                               "of pixels keeps the previous motion (0: never)",
+       cxxopts::value<double>()->default_value("0"))
       ("scale", "classic: working resolution (0: auto, width <= 700 px)", cxxopts::value<double>()->default_value("0"))
       ("max-points", "classic and gt: correspondences per direction (0: all valid pixels)", cxxopts::value<int64_t>()->default_value("6000"))
       ("save-confidence", "folder for confidence overlays (PNG per frame)", cxxopts::value<std::string>()->default_value(""))
@@ -135,6 +138,7 @@ int main(int argc, char** argv) {
     if (model) odometry_options.solver.mode = model->solver_mode;
     odometry_options.solver.iterations = args["iterations"].as<int>();
     odometry_options.min_weight_mass = args["min-weight-mass"].as<double>();
+    odometry_options.min_flow_consistency = args["min-flow-consistency"].as<double>();
     odometry_options.covariance = !run.covariance_path.empty();
     odometry_options.check_warm_start = !args.count("no-warm-start-check");
     // The synthetic ground truth belongs to KITTI's colour camera 2; the plain "kitti" kind opens gray.

@@ -19,6 +19,8 @@ void OdometryOptions::validate() const {
   }
   if (!(depth_split_softness > 0)) problems << " depth_split_softness = " << depth_split_softness << " violates > 0;";
   if (!(min_weight_mass >= 0)) problems << " min_weight_mass = " << min_weight_mass << " violates >= 0;";
+  if (!(min_flow_consistency >= 0 && min_flow_consistency <= 1))
+    problems << " min_flow_consistency = " << min_flow_consistency << " violates 0 <= x <= 1;";
   if (!problems.str().empty()) throw std::invalid_argument("odometry:" + problems.str());
 }
 
@@ -157,7 +159,11 @@ FrameResult Odometry::step(const dataset::StereoSequence& sequence) {
     T_next_cur.translation()(r) = t_acc[0][r];
   }
   const bool finite = T_next_cur.matrix().allFinite();
-  result.healthy = result.solver_valid && finite && result.weight_mass >= options_.min_weight_mass;
+  // Session 35: on held-out EuRoC-layout sequences the frames whose solve was off by 0.1-0.6 m had
+  // under 1 % consistent flow, where the median frame has 99 %. NaN compares false: not gated.
+  const bool flow_inconsistent = result.flow_consistent_forward < options_.min_flow_consistency ||
+                                 result.flow_consistent_backward < options_.min_flow_consistency;
+  result.healthy = result.solver_valid && finite && result.weight_mass >= options_.min_weight_mass && !flow_inconsistent;
   if (result.healthy) {
     watch.restart();
     // value_or would evaluate its argument, the residual's host syncs, even when it is known.

@@ -27,6 +27,11 @@ struct OdometryOptions {
   double depth_split_softness = 0.25;
   /// A frame is unhealthy below this weight mass (FramePair::weight_mass).
   double min_weight_mass = 0.005;
+  /// A frame is unhealthy when either direction's share of forward-backward consistent flow
+  /// (FramePair::flow_consistent_forward, _backward; NaN where not measured, never unhealthy)
+  /// is below this (0: never). A pair whose two flows disagree almost everywhere has one of them
+  /// wrong as a whole, and its solve with it; constant velocity is the safer guess.
+  double min_flow_consistency = 0.0;
   /// Compute the 6x6 pose covariance from the normal equations at the solution.
   bool covariance = true;
   /// Also solve each frame from the identity and keep that solution when its confidence-weighted

@@ -363,3 +363,58 @@ TEST_CASE("odometry replaces a warm-started solution that a solve from the ident
     CHECK((r.T_next_cur.translation() - truth.translation()).norm() < 1e-3);
   }
 }
+
+namespace {
+
+// Ground truth with the consistent-flow shares a model would report: full for the first pair, 2 %
+// in the backward direction after it.
+class InconsistentAfterFirstPair : public CorrespondenceSource {
+ public:
+  std::string name() const override { return "inconsistent"; }
+  FramePair pair(const dataset::StereoSequence& sequence, size_t i, StageTimings& timings) override {
+    FramePair p = gt_.pair(sequence, i, timings);
+    p.flow_consistent_forward = 1.0;
+    p.flow_consistent_backward = i == 0 ? 1.0 : 0.02;
+    return p;
+  }
+
+ private:
+  GroundTruthCorrespondences gt_;
+};
+
+}  // namespace
+
+TEST_CASE("a frame pair with little consistent flow keeps the previous motion when the odometry asks for more", "[pipeline][odometry]") {
+  const auto& data = test::synthetic_kitti(6, 160, 96, 7);
+  const auto sequence = dataset::open_sequence("kitti", data.root, "00");
+  OdometryOptions gated;
+  gated.min_flow_consistency = 0.1;
+  Odometry odometry(gated, std::make_unique<InconsistentAfterFirstPair>());
+  odometry.reset(0, sequence->T_w_c(0));
+  const auto first = odometry.step(*sequence);
+  REQUIRE(first.healthy);
+  const auto second = odometry.step(*sequence);
+  CHECK(second.solver_valid);  // the solve itself succeeded; the flow check overrules it
+  CHECK_FALSE(second.healthy);
+  CHECK(second.flow_consistent_backward == 0.02);
+  CHECK(second.T_next_cur.isApprox(first.T_next_cur, 1e-12));
+  // The true second motion differs from the first: keeping the first is a visible choice.
+  const Eigen::Isometry3d true_second = sequence->T_w_c(2).inverse() * sequence->T_w_c(1);
+  CHECK_FALSE(second.T_next_cur.isApprox(true_second, 1e-6));
+
+  // Off (the default), the same pair is solved; and the gt source's NaN shares are never gated.
+  Odometry ungated(OdometryOptions{}, std::make_unique<InconsistentAfterFirstPair>());
+  ungated.reset(0, sequence->T_w_c(0));
+  ungated.step(*sequence);
+  const auto solved = ungated.step(*sequence);
+  CHECK(solved.healthy);
+  CHECK(solved.T_next_cur.isApprox(true_second, 1e-4));
+  Odometry plain_gt(gated, std::make_unique<GroundTruthCorrespondences>());
+  plain_gt.reset(0, sequence->T_w_c(0));
+  plain_gt.step(*sequence);
+  CHECK(plain_gt.step(*sequence).healthy);
+
+  OdometryOptions bad;
+  bad.min_flow_consistency = 1.5;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Matchers::Contains("min_flow_consistency = 1.5 violates 0 <= x <= 1"));
+}
