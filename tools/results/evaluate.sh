@@ -43,6 +43,9 @@ all_sequences=(
   # Two more (session 30), for a check on sequences that no choice between models had looked at.
   "kitti_static_d kitti 9015 0 640 192"
   "kitti_dynamic_d kitti 9016 3 640 192"
+  # Two more EuRoC-layout ones (session 35), for a check of a threshold read off the two above.
+  "euroc_static_b euroc 9005 0 752 480"
+  "euroc_dynamic_b euroc 9006 3 752 480"
 )
 read -ra selected <<<"${SFVO_RESULTS_SEQUENCES:-kitti_static kitti_dynamic}"
 sequences=()
