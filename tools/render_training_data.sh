@@ -60,12 +60,13 @@ while read -r dataset root frames variants width height name set_textures; do
       "the config asks for $frames and $variants; remove it" >&2
     exit 2
   fi
+  photos=${set_textures:-$textures}
   # sfvo_synth tops a missing folder up with procedural textures: a typo would go unnoticed.
-  [ -d "${set_textures:-$textures}" ] ||
-    { echo "render_training_data.sh: $name: synthetic_textures / SFVO_TEXTURES ${set_textures:-$textures}: no such folder" >&2; exit 2; }
+  [ -d "$photos" ] ||
+    { echo "render_training_data.sh: $name: synthetic_textures / SFVO_TEXTURES $photos: no such folder" >&2; exit 2; }
   mkdir -p "$root"
   { "$build/tools/sfvo_synth" --out "$root" --sequence "$name" "${layout[@]}" --frames "$frames" --dynamic "$dynamic" \
-      --textures "${set_textures:-$textures}" --texture-variants "$variants" --threads 2 >/dev/null && echo "$variants" >"$stamp"; } &
+      --textures "$photos" --texture-variants "$variants" --threads 2 >/dev/null && echo "$variants" >"$stamp"; } &
   renders+=("$!:$root/$name")
 done < <(tail -n +2 <<<"$plan")
 failed=0
