@@ -26,4 +26,9 @@ if(EXISTS /usr/bin/python3)
            ${PROJECT_SOURCE_DIR}/tools/results/train_log_medians.py)
   add_test(NAME correspondence_table_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/correspondence_table_cli.sh
            /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/results/correspondence_table.py)
+  if(TARGET sfvo_infer AND TARGET sfvo_synth AND TARGET sfvo_eval)
+    # The script finds the programs where this build puts them: BUILD/infer, BUILD/tools.
+    add_test(NAME evaluate_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/evaluate_cli.sh ${PROJECT_SOURCE_DIR}
+             ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}/models/sfvo_synthetic_small.pt)
+  endif()
 endif()

@@ -12,6 +12,8 @@
 # the runs whose JSON is already in OUT_DIR and evaluates their trajectories again (an interrupted
 # evaluation, rows added to a table, or a newer sfvo_eval). `tools/results/results_table.py --axes
 # OUT_DIR` gives the same runs' RPE by camera axis (biases, and yaw traded against sideways motion).
+# Each run leaves METHOD/SEQUENCE.{txt,json,log,png}, -timing.csv and -gt.txt (the ground truth of
+# its own frames, which it is evaluated against); data/SEQUENCE/groundtruth.txt is written once.
 # Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_MODEL_ARGS (more
 # sfvo_infer flags for every model row, split at spaces), SFVO_RESULTS_SEQUENCES (which of
 # the sequences below; default the two KITTI-layout ones every earlier table used; the _b and _c
@@ -104,16 +106,25 @@ run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evalua
   format=$(trajectory_format "$layout")
   [ "$layout" = euroc ] && dataset=(--dataset euroc --sequence SYNTH_01)
   mkdir -p "$out/$method"
+  # Each run writes the ground truth of its own frames beside its trajectory: sfvo_infer rewrites
+  # that file as it goes, and a run stopped part-way (or one given --max-frames) must not shorten
+  # the ground truth that every other run of the sequence is evaluated against (session 35).
+  local gt="$out/$method/$name-gt.txt" shared_gt="$out/data/$name/groundtruth.txt"
   # A reused run (its JSON marks it complete) keeps its trajectory and is evaluated again.
   if [ "${SFVO_RESULTS_REUSE:-0}" != 1 ] || [ ! -f "$out/$method/$name.json" ]; then
     if ! "$build/infer/sfvo_infer" "${dataset[@]}" --root "$out/data/$name" --no-progress --format "$format" \
-        --out "$out/$method/$name.txt" --save-ground-truth "$out/data/$name/groundtruth.txt" \
+        --out "$out/$method/$name.txt" --save-ground-truth "$gt" \
         --timing "$out/$method/$name-timing.csv" "$@" >"$out/$method/$name.log" 2>&1; then
       echo "evaluate.sh: $method on $name failed: $(tail -1 "$out/$method/$name.log")" >&2
       return 0
     fi
   fi
-  "$build/tools/sfvo_eval" --gt "$out/data/$name/groundtruth.txt" --est "$out/$method/$name.txt" --format "$format" \
+  # Runs reused from before session 36 have no file of their own.
+  [ -f "$gt" ] || gt=$shared_gt
+  # The sequence's ground truth (for the still row and the tools/results scripts) is written once,
+  # by the first run that finished (classic runs first), and replaced whole.
+  if [ ! -f "$shared_gt" ] && [ -f "$gt" ]; then cp "$gt" "$shared_gt.part" && mv "$shared_gt.part" "$shared_gt"; fi
+  "$build/tools/sfvo_eval" --gt "$gt" --est "$out/$method/$name.txt" --format "$format" \
     --json "$out/$method/$name.json" --plot "$out/$method/$name.png" >/dev/null ||
     echo "evaluate.sh: sfvo_eval of $method on $name failed" >&2
 }
