@@ -29,4 +29,12 @@ if "$python" "$script" m="$tmp/a.json" >/dev/null 2>"$tmp/err"; then fail "a lab
 echo '[1, 2]' >"$tmp/list.json"
 if "$python" "$script" m@s="$tmp/list.json" >/dev/null 2>"$tmp/err"; then fail "a list passed"; fi
 grep -q 'expected an object with "fields"' "$tmp/err" || fail "error: $(cat "$tmp/err")"
+# A bad entry after a good one leaves nothing on stdout; --help prints the usage alone.
+if "$python" "$script" textured@euroc_static="$tmp/a.json" m@s="$tmp/none.json" >"$tmp/partial.md" 2>/dev/null; then
+  fail "a missing second file passed"
+fi
+[ ! -s "$tmp/partial.md" ] || fail "a half table was printed: $(cat "$tmp/partial.md")"
+"$python" "$script" --help >"$tmp/help.txt" || fail "--help failed"
+grep -q '^Usage: correspondence_table.py MODEL@SEQUENCE=errors.json' "$tmp/help.txt" || fail "--help: $(cat "$tmp/help.txt")"
+grep -q '^| model' "$tmp/help.txt" && fail "--help printed the table header"
 echo "correspondence_table: ok"

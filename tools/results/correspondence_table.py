@@ -41,12 +41,13 @@ def cell(field, key, zero_key, percent=False):
 
 
 def main(argv):
+    if argv in (["-h"], ["--help"]):
+        print(__doc__.strip())
+        return
     if not argv:
         raise SystemExit(__doc__.strip().splitlines()[2])
-    header = ["model", "sequence", "pairs", "stereo_t mean", "flow_fwd mean", "flow_fwd median", "flow_bwd mean",
-              "flow_bwd median", "flow_fwd pairs below zero", "flow_fwd outliers", "flow_bwd outliers"]
-    print("| " + " | ".join(header) + " |")
-    print("|" + " --- |" * len(header))
+    # Every file is read and checked before the table starts: a bad entry leaves no half table.
+    rows = []
     for entry in argv:
         label, sep, path = entry.partition("=")
         model, at, sequence = label.partition("@")
@@ -54,12 +55,17 @@ def main(argv):
             raise SystemExit(f"correspondence_table.py: expected MODEL@SEQUENCE=FILE, got {entry!r}")
         errors = read_errors(label, path)
         f = errors["fields"]
-        cells = [model, sequence, str(errors.get("pairs", "?")), cell(f["stereo_t"], "mean", "zero_mean"),
-                 cell(f["flow_fwd"], "mean", "zero_mean"), cell(f["flow_fwd"], "median", "zero_median"),
-                 cell(f["flow_bwd"], "mean", "zero_mean"), cell(f["flow_bwd"], "median", "zero_median"),
-                 f"{100 * f['flow_fwd']['beats_zero_share']:.0f} %",
-                 cell(f["flow_fwd"], "outlier_share", "zero_outlier_share", percent=True),
-                 cell(f["flow_bwd"], "outlier_share", "zero_outlier_share", percent=True)]
+        rows.append([model, sequence, str(errors.get("pairs", "?")), cell(f["stereo_t"], "mean", "zero_mean"),
+                     cell(f["flow_fwd"], "mean", "zero_mean"), cell(f["flow_fwd"], "median", "zero_median"),
+                     cell(f["flow_bwd"], "mean", "zero_mean"), cell(f["flow_bwd"], "median", "zero_median"),
+                     f"{100 * f['flow_fwd']['beats_zero_share']:.0f} %",
+                     cell(f["flow_fwd"], "outlier_share", "zero_outlier_share", percent=True),
+                     cell(f["flow_bwd"], "outlier_share", "zero_outlier_share", percent=True)])
+    header = ["model", "sequence", "pairs", "stereo_t mean", "flow_fwd mean", "flow_fwd median", "flow_bwd mean",
+              "flow_bwd median", "flow_fwd pairs below zero", "flow_fwd outliers", "flow_bwd outliers"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + " --- |" * len(header))
+    for cells in rows:
         print("| " + " | ".join(cells) + " |")
 
 
