@@ -1,23 +1,15 @@
 // sfvo_infer: runs stereo visual odometry over a KITTI, EuRoC or rig sequence and writes the
 // left-camera trajectory (KITTI or TUM format), with per-frame timings, health and covariances.
 #include <cxxopts.hpp>
-#include <torch/torch.h>
 
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
-#include <optional>
 
 #include "sfvo/core/cli_main.h"
-#include "sfvo/core/cuda_math.h"
-#include "sfvo/core/cuda_memory.h"
 #include "sfvo/core/error.h"
-#include "sfvo/dataset/open_sequence.h"
-#include "sfvo/dataset/sequence_check.h"
-#include "sfvo/pipeline/make_correspondence_source.h"
-#include "sfvo/pipeline/model_file.h"
-#include "sfvo/pipeline/run_sequence.h"
+#include "sfvo/pipeline/inference_job.h"
 
 namespace {
 
@@ -83,102 +75,55 @@ int main(int argc, char** argv) {
       std::cout << cli.help() << "\n";
       return 0;
     }
-    const std::string mode = args["correspondence"].as<std::string>();
-    const std::string device = args["device"].as<std::string>();
-    if (device != "cpu" && device != "cuda") throw sfvo::InputError("--device: expected cpu or cuda, got " + device);
-    sfvo::pipeline::CorrespondenceSourceSettings source;
-    source.device = torch::Device(device);
-    source.cuda_graph = args.count("cuda-graph") > 0;
-    source.classic_scale = args["scale"].as<double>();
-    source.max_points = args["max-points"].as<int64_t>();
-    source.check_flow_consistency = args.count("flow-consistency") > 0;
-    source.flow_consistency.alpha1 = args["flow-consistency-alpha1"].as<double>();
-    source.flow_consistency.alpha2 = args["flow-consistency-alpha2"].as<double>();
-    sfvo::pipeline::check_correspondence_choice(mode, source);
-    if (device == "cuda" && !torch::cuda::is_available()) {
-      throw sfvo::InputError("--device: expected cpu (no CUDA device is visible to this LibTorch), got cuda");
-    }
-    if (device == "cuda") sfvo::configure_cuda_math(!args.count("no-tf32"), !args.count("no-cudnn-autotune"));
-    const int cpu_threads = args["cpu-threads"].as<int>();
-    if (cpu_threads < 0) throw sfvo::InputError("--cpu-threads: expected 0 or more, got " + std::to_string(cpu_threads));
-    // With the network on the GPU the host's tensors are small (decoded frames, the correspondences
-    // for health and covariance) and a read-ahead thread runs beside the loop: a team of threads per
-    // operator costs more than it computes. On the 16-core GPU machine one thread took a frame from
-    // 55.8 to 21.0 ms (loading 32.9 to 9.5 ms, health 12.0 to 0.8 ms; docs/benchmarks.md).
-    if (cpu_threads > 0) {
-      torch::set_num_threads(cpu_threads);
-    } else if (device == "cuda") {
-      torch::set_num_threads(1);
-    }
-    std::optional<sfvo::pipeline::SfvoModelFile> model;
-    if (mode == "model") {
-      model = sfvo::pipeline::load_sfvo_model(required(args, "model"), torch::Device(device));
-    } else if (args.count("model")) {
-      sfvo::pipeline::check_sfvo_model(args["model"].as<std::string>());
-    }
-    sfvo::pipeline::RunOptions run;
-    run.trajectory_path = required(args, "out");
-    const std::string format = args["format"].as<std::string>();
-    const bool kitti_dataset = args["dataset"].as<std::string>().rfind("kitti", 0) == 0;
-    run.format = sfvo::eval::parse_trajectory_format(format == "auto" ? (kitti_dataset ? "kitti" : "tum") : format,
-                                                     "--format");
-    run.max_frames = args["max-frames"].as<size_t>();
-    run.timing_path = args["timing"].as<std::string>();
-    run.covariance_path = args["covariance"].as<std::string>();
-    run.health_path = args["health"].as<std::string>();
-    run.confidence_dir = args["save-confidence"].as<std::string>();
-    run.ground_truth_path = args["save-ground-truth"].as<std::string>();
-    run.progress = !args.count("no-progress");
-    run.stop = &g_stop;
-
-    sfvo::pipeline::OdometryOptions odometry_options;
-    odometry_options.solver.mode = sfvo::pnp_mode_from_string(args["solver"].as<std::string>());
-    // An exported model solves inside with the mode it was trained with; the covariance and the
-    // residual then use that mode's weights.
-    if (model) odometry_options.solver.mode = model->solver_mode;
-    odometry_options.solver.iterations = args["iterations"].as<int>();
-    odometry_options.min_weight_mass = args["min-weight-mass"].as<double>();
-    odometry_options.min_flow_consistency = args["min-flow-consistency"].as<double>();
-    odometry_options.covariance = !run.covariance_path.empty();
-    odometry_options.check_warm_start = !args.count("no-warm-start-check");
-    // The synthetic ground truth belongs to KITTI's colour camera 2; the plain "kitti" kind opens gray.
-    std::string kind = args["dataset"].as<std::string>();
-    if (mode == "gt" && kind == "kitti") kind = "kitti-color";
-    const auto sequence = sfvo::dataset::open_sequence(kind, args.count("root") ? args["root"].as<std::string>() : "",
-                                                       args["sequence"].as<std::string>(), args["rig"].as<std::string>());
-    // Swapped or unrectified cameras and a baseline in millimetres make a wrong trajectory, not an
-    // error: say so before the run (sfvo_check_data looks at the whole sequence).
-    for (const auto& line : sfvo::dataset::check_stereo_calibration(*sequence).messages()) {
-      std::fprintf(stderr, "sfvo_infer: warning: %s\n", line.c_str());
-    }
-    sfvo::pipeline::Odometry odometry(odometry_options, sfvo::pipeline::make_correspondence_source(mode, model, source));
-
-    // The first pair peaked at 4.8 GB in float32 at 480x640 on an H100 (session 28; 137-275 MiB
-    // after it), and the caching allocator would keep that reserved for the whole run: hand it
-    // back, and report the warm-up apart. cuDNN's autotuner, which tries each convolution's
-    // algorithms with their workspaces, is the suspect (--no-cudnn-autotune to tell).
-    std::optional<sfvo::CudaMemoryPeaks> warm_up_peaks;
-    if (device == "cuda") {
-      run.after_first_pair = [&] {
-        warm_up_peaks = sfvo::cuda_memory_peaks(source.device);
-        sfvo::reset_cuda_memory_peaks(source.device);
-      };
-    }
+    sfvo::pipeline::InferenceJob job;
+    job.correspondence = args["correspondence"].as<std::string>();
+    if (args.count("model")) job.model_path = args["model"].as<std::string>();
+    job.dataset = args["dataset"].as<std::string>();
+    if (args.count("root")) job.root = args["root"].as<std::string>();
+    job.sequence = args["sequence"].as<std::string>();
+    job.rig = args["rig"].as<std::string>();
+    job.device = args["device"].as<std::string>();
+    job.tf32 = !args.count("no-tf32");
+    job.cudnn_autotune = !args.count("no-cudnn-autotune");
+    job.cpu_threads = args["cpu-threads"].as<int>();
+    job.format = args["format"].as<std::string>();
+    job.source.cuda_graph = args.count("cuda-graph") > 0;
+    job.source.classic_scale = args["scale"].as<double>();
+    job.source.max_points = args["max-points"].as<int64_t>();
+    job.source.check_flow_consistency = args.count("flow-consistency") > 0;
+    job.source.flow_consistency.alpha1 = args["flow-consistency-alpha1"].as<double>();
+    job.source.flow_consistency.alpha2 = args["flow-consistency-alpha2"].as<double>();
+    job.odometry.solver.mode = sfvo::pnp_mode_from_string(args["solver"].as<std::string>());
+    job.odometry.solver.iterations = args["iterations"].as<int>();
+    job.odometry.min_weight_mass = args["min-weight-mass"].as<double>();
+    job.odometry.min_flow_consistency = args["min-flow-consistency"].as<double>();
+    job.odometry.check_warm_start = !args.count("no-warm-start-check");
+    job.run.trajectory_path = required(args, "out");
+    job.run.max_frames = args["max-frames"].as<size_t>();
+    job.run.timing_path = args["timing"].as<std::string>();
+    job.run.covariance_path = args["covariance"].as<std::string>();
+    job.run.health_path = args["health"].as<std::string>();
+    job.run.confidence_dir = args["save-confidence"].as<std::string>();
+    job.run.ground_truth_path = args["save-ground-truth"].as<std::string>();
+    job.run.progress = !args.count("no-progress");
+    job.run.stop = &g_stop;
+    job.odometry.covariance = !job.run.covariance_path.empty();
     std::signal(SIGINT, request_stop);
     std::signal(SIGTERM, request_stop);
-    const auto summary = sfvo::pipeline::run_sequence(*sequence, odometry, run);
-    std::printf("sfvo_infer: %s: %s -> %s\n", sequence->name().c_str(), sfvo::pipeline::to_string(summary).c_str(),
-                run.trajectory_path.c_str());
-    if (warm_up_peaks) {
-      const auto steady = sfvo::cuda_memory_peaks(source.device);
+
+    const auto report = sfvo::pipeline::run_inference(job);
+    const auto& summary = report.summary;
+    std::printf("sfvo_infer: %s: %s -> %s\n", report.sequence_name.c_str(), sfvo::pipeline::to_string(summary).c_str(),
+                job.run.trajectory_path.c_str());
+    if (report.warm_up_memory) {
       std::printf("sfvo_infer: peak GPU memory after the first frame pair %.1f MiB in tensors, %.1f MiB reserved by "
                   "LibTorch; the first pair (model, CUDA graph captures, cuDNN's autotuning) %.1f MiB in tensors, "
                   "%.1f MiB reserved, handed back after it\n",
-                  steady.allocated_mib, steady.reserved_mib, warm_up_peaks->allocated_mib, warm_up_peaks->reserved_mib);
-    } else if (device == "cuda") {  // no frame pair ran
-      const auto peaks = sfvo::cuda_memory_peaks(source.device);
-      std::printf("sfvo_infer: peak GPU memory %.1f MiB in tensors, %.1f MiB reserved by LibTorch\n", peaks.allocated_mib,
-                  peaks.reserved_mib);
+                  report.memory->allocated_mib, report.memory->reserved_mib, report.warm_up_memory->allocated_mib,
+                  report.warm_up_memory->reserved_mib);
+    } else if (report.memory) {  // no frame pair ran
+      std::printf("sfvo_infer: peak GPU memory %.1f MiB in tensors, %.1f MiB reserved by LibTorch\n",
+                  report.memory->allocated_mib, report.memory->reserved_mib);
     }
     if (summary.frames > 1 && summary.healthy_frames == 0) {
       std::fprintf(stderr,

@@ -4,6 +4,7 @@ sfvo_add_library(sfvo_pipeline
     cuda_graph_network.cpp
     cv_tensor.cpp
     ground_truth_correspondences.cpp
+    inference_job.cpp
     classic_correspondences.cpp
     make_correspondence_source.cpp
     odometry.cpp
