@@ -59,6 +59,7 @@ class KittiSequence : public StereoSequence {
   bool has_ground_truth(size_t i) const override { return i < T_w_c_.size(); }
   Eigen::Isometry3d T_w_c(size_t i) const override;
   DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const override;
+  std::vector<std::string> source_files() const override { return source_files_; }
 
   const KittiCalibration& calibration() const { return calibration_; }
   /// The image file of frame i (left or right).
@@ -73,6 +74,7 @@ class KittiSequence : public StereoSequence {
   cv::Size size_;
   std::vector<double> times_s_;
   std::vector<Eigen::Isometry3d> T_w_c_;
+  std::vector<std::string> source_files_;
 };
 
 }  // namespace sfvo::dataset

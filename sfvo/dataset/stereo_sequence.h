@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace sfvo::dataset {
 
@@ -56,6 +57,9 @@ class StereoSequence {
   /// Dense ground truth of frame i's left image: the fields selected by `fields` (DenseGroundTruth::Field
   /// bits) that the dataset has (all empty for datasets without it).
   virtual DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const { return {}; }
+  /// The dataset's own files that the sequence was read from besides its images (calibration,
+  /// timestamps, image lists, ground truth): what no output of a run may overwrite.
+  virtual std::vector<std::string> source_files() const { return {}; }
 };
 
 }  // namespace sfvo::dataset

@@ -72,6 +72,36 @@ class Progress {
   int last_decile_ = -1;
 };
 
+// An output written over one of the dataset's own files (--out poses/00.txt, say) would destroy the
+// ground truth the run is to be compared with, and two outputs naming one file would leave only one
+// of them: both are refused before anything is written.
+void check_output_paths(const dataset::StereoSequence& sequence, const RunOptions& options) {
+  const std::pair<const char*, const std::string*> outputs[] = {
+      {"--out", &options.trajectory_path},   {"--save-ground-truth", &options.ground_truth_path},
+      {"--timing", &options.timing_path},    {"--covariance", &options.covariance_path},
+      {"--health", &options.health_path}};
+  const auto sources = sequence.source_files();
+  std::vector<std::pair<const char*, fs::path>> seen;
+  for (const auto& [flag, path] : outputs) {
+    if (path->empty()) continue;
+    std::error_code error;
+    for (const auto& source : sources) {
+      if (fs::equivalent(*path, source, error)) {
+        throw_input_error(*path, std::string(flag) + ": expected a file that is not one of " + sequence.name() +
+                                     "'s own, got " + source + ", which the run would overwrite");
+      }
+    }
+    const fs::path resolved = fs::weakly_canonical(*path, error);
+    if (error) continue;  // an unreadable folder: the write itself reports it
+    for (const auto& [other_flag, other] : seen) {
+      if (other == resolved) {
+        throw_input_error(*path, std::string(flag) + ": expected another file than " + other_flag + "'s, got the same");
+      }
+    }
+    seen.emplace_back(flag, resolved);
+  }
+}
+
 }  // namespace
 
 RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odometry, const RunOptions& options) {
@@ -79,6 +109,7 @@ RunSummary run_sequence(const dataset::StereoSequence& sequence, Odometry& odome
   if (options.format != eval::TrajectoryFormat::kKitti && options.format != eval::TrajectoryFormat::kTum) {
     throw InputError("--format: expected kitti or tum, got " + eval::to_string(options.format));
   }
+  check_output_paths(sequence, options);
   const size_t frames = options.max_frames > 0 ? std::min(options.max_frames, sequence.size()) : sequence.size();
   if (frames < 2) {
     throw InputError(sequence.name() + ": expected at least 2 frames to run, got " + std::to_string(frames));

@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -102,6 +103,9 @@ TEST_CASE("a rectified rig reads image folders with a timestamps file", "[datase
   CHECK(rig.timestamp_ns(2) == kitti.timestamp_ns(2));
   CHECK(cv::norm(rig.frame(2).left, kitti.frame(2).left, cv::NORM_INF) == 0.0);
   CHECK_FALSE(rig.has_ground_truth(0));
+  const auto sources = rig.source_files();
+  CHECK(std::count(sources.begin(), sources.end(), dir + "/rig.json") == 1);
+  CHECK(std::count(sources.begin(), sources.end(), tiny.root + "/sequences/00/times.txt") == 1);
 }
 
 TEST_CASE("rig bad input names the file and the key or line", "[dataset][rig][bad-input]") {

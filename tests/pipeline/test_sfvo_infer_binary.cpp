@@ -208,6 +208,30 @@ TEST_CASE("sfvo_infer warns before the run when left and right look swapped", "[
   CHECK_THAT(r.output, Catch::Contains("sfvo_infer: warning: left and right look swapped"));
 }
 
+TEST_CASE("sfvo_infer refuses to write over the dataset's own files or one output over another", "[pipeline][infer]") {
+  const std::string root = copy_of_tiny_sequence();
+  const std::string poses = root + "/poses/00.txt";
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string before = bytes(poses);
+  REQUIRE(!before.empty());
+  const std::string base = "--correspondence gt --root " + root + " --sequence 00 --max-frames 3";
+  const auto over_ground_truth = run_infer(base + " --out " + root + "/poses/../poses/00.txt");
+  INFO(over_ground_truth.output);
+  CHECK(over_ground_truth.exit_code == 2);
+  CHECK_THAT(over_ground_truth.output, Catch::Contains("--out: expected a file that is not one of kitti/00's own, got " + poses));
+  CHECK(bytes(poses) == before);
+  const auto over_times = run_infer(base + " --out " + root + "/t.txt --health " + root + "/sequences/00/times.txt");
+  CHECK(over_times.exit_code == 2);
+  CHECK_THAT(over_times.output, Catch::Contains("--health: expected a file that is not one of kitti/00's own"));
+  const auto twice = run_infer(base + " --out " + root + "/t.txt --save-ground-truth " + root + "/./t.txt");
+  CHECK(twice.exit_code == 2);
+  CHECK_THAT(twice.output, Catch::Contains("--save-ground-truth: expected another file than --out's, got the same"));
+  CHECK(!fs::exists(root + "/t.txt"));
+}
+
 TEST_CASE("sfvo_infer rejects a sequence that does not exist with exit code 2", "[pipeline][infer]") {
   const std::string root = test::make_temp_dir("sfvo_infer_empty");
   const auto r = run_infer("--correspondence classic --root " + root + " --sequence 42 --out " + root + "/t.txt");
