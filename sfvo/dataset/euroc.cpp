@@ -258,10 +258,10 @@ EurocSequence::EurocSequence(const std::string& root, const std::string& sequenc
 
   const fs::path gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv";
   for (const char* camera : {"cam0", "cam1"}) {
-    for (const char* file : {"sensor.yaml", "data.csv"}) source_files_.push_back((mav0 / camera / file).string());
+    for (const char* file : {"sensor.yaml", "data.csv", "data"}) source_paths_.push_back((mav0 / camera / file).string());
   }
   if (fs::exists(gt_path)) {
-    source_files_.push_back(gt_path.string());
+    source_paths_.push_back(gt_path.string());
     const auto body = read_euroc_ground_truth(gt_path.string());
     const Eigen::Isometry3d T_b_rect = cam0_.T_BS * rectifier_->T_raw_rect_left();
     // A gap of more than 4 samples at 200 Hz is a tracking dropout, not something to interpolate over.
@@ -277,7 +277,7 @@ EurocSequence::EurocSequence(const std::string& root, const std::string& sequenc
     const std::string path = (dense / "rectified_camera.yaml").string();
     const DenseGroundTruthCamera written = read_dense_ground_truth_camera(path);
     check_same_rectification(written, size_, rectifier_->camera(), path);
-    source_files_.push_back(path);
+    source_paths_.push_back(path);
     dense_dir_ = dense.string();
   }
 }

@@ -72,7 +72,7 @@ class EurocSequence : public StereoSequence {
   bool has_ground_truth(size_t i) const override { return i < T_w_c_.size() && T_w_c_[i].has_value(); }
   Eigen::Isometry3d T_w_c(size_t i) const override;
   DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const override;
-  std::vector<std::string> source_files() const override { return source_files_; }
+  std::vector<std::string> source_paths() const override { return source_paths_; }
 
   const StereoRectifier& rectifier() const { return *rectifier_; }
   const EurocCameraInfo& cam0() const { return cam0_; }
@@ -86,7 +86,7 @@ class EurocSequence : public StereoSequence {
   std::vector<EurocImage> left_, right_;
   std::vector<std::optional<Eigen::Isometry3d>> T_w_c_;
   std::string dense_dir_;  // empty: no dense ground truth
-  std::vector<std::string> source_files_;
+  std::vector<std::string> source_paths_;
 };
 
 }  // namespace sfvo::dataset

@@ -131,7 +131,8 @@ KittiSequence::KittiSequence(const std::string& root, const std::string& sequenc
   calibration_ = read_kitti_calibration((seq_dir / "calib.txt").string());
   camera_ = calibration_.stereo(camera, (seq_dir / "calib.txt").string());
   times_s_ = read_kitti_times((seq_dir / "times.txt").string());
-  source_files_ = {(seq_dir / "calib.txt").string(), (seq_dir / "times.txt").string()};
+  source_paths_ = {(seq_dir / "calib.txt").string(), (seq_dir / "times.txt").string(), (seq_dir / left_dir).string(),
+                   (seq_dir / right_dir).string()};
   for (size_t i = 0; i < times_s_.size(); ++i) {
     for (const bool right : {false, true}) {
       const std::string path = image_path(i, right);
@@ -145,7 +146,7 @@ KittiSequence::KittiSequence(const std::string& root, const std::string& sequenc
 
   const fs::path poses_path = fs::path(root) / "poses" / (sequence + ".txt");
   if (fs::exists(poses_path)) {
-    source_files_.push_back(poses_path.string());
+    source_paths_.push_back(poses_path.string());
     const auto T_w_c0 = read_kitti_poses(poses_path.string());
     if (T_w_c0.size() != times_s_.size()) {
       throw_input_error(poses_path.string(), 0, std::to_string(times_s_.size()) + " poses (one per line of times.txt)",

@@ -59,7 +59,7 @@ class KittiSequence : public StereoSequence {
   bool has_ground_truth(size_t i) const override { return i < T_w_c_.size(); }
   Eigen::Isometry3d T_w_c(size_t i) const override;
   DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const override;
-  std::vector<std::string> source_files() const override { return source_files_; }
+  std::vector<std::string> source_paths() const override { return source_paths_; }
 
   const KittiCalibration& calibration() const { return calibration_; }
   /// The image file of frame i (left or right).
@@ -74,7 +74,7 @@ class KittiSequence : public StereoSequence {
   cv::Size size_;
   std::vector<double> times_s_;
   std::vector<Eigen::Isometry3d> T_w_c_;
-  std::vector<std::string> source_files_;
+  std::vector<std::string> source_paths_;
 };
 
 }  // namespace sfvo::dataset

@@ -29,7 +29,7 @@ class PrefetchingSequence final : public StereoSequence {
   int64_t timestamp_ns(size_t i) const override { return sequence_.timestamp_ns(i); }
   bool has_ground_truth(size_t i) const override { return sequence_.has_ground_truth(i); }
   Eigen::Isometry3d T_w_c(size_t i) const override { return sequence_.T_w_c(i); }
-  std::vector<std::string> source_files() const override { return sequence_.source_files(); }
+  std::vector<std::string> source_paths() const override { return sequence_.source_paths(); }
   DenseGroundTruth dense_ground_truth(size_t i, unsigned fields) const override {
     return sequence_.dense_ground_truth(i, fields);
   }

@@ -123,7 +123,7 @@ RigSequence::RigSequence(const std::string& rig_path, const std::string& root, c
   r.allow(doc, "the rig", {"name", "width", "height", "color", "rectified", "raw", "left", "right", "timestamps",
                            "ground_truth", "ground_truth_max_gap_s"});
   const fs::path base = root.empty() ? fs::path(rig_path).parent_path() : fs::path(root);
-  source_files_.push_back(rig_path);
+  source_paths_.push_back(rig_path);
   name_ = !name.empty() ? name : (doc.contains("name") ? r.text(doc, "name", "the rig") : fs::path(rig_path).stem().string());
   size_ = cv::Size(static_cast<int>(r.number(doc, "width", "the rig")), static_cast<int>(r.number(doc, "height", "the rig")));
   if (size_.width < 1 || size_.height < 1) throw_input_error(rig_path, 0, "positive width and height", "non-positive");
@@ -177,10 +177,11 @@ RigSequence::RigSequence(const std::string& rig_path, const std::string& root, c
     auto& files = right ? right_ : left_;
     auto& times = right ? right_times : left_times;
     if (s.contains("list")) {
-      source_files_.push_back((base / r.text(s, "list", side)).string());
-      read_list(source_files_.back(), base, &times, &files);
+      source_paths_.push_back((base / r.text(s, "list", side)).string());
+      read_list(source_paths_.back(), base, &times, &files);
     } else {
-      files = list_folder(base / r.text(s, "folder", side), rig_path);
+      source_paths_.push_back((base / r.text(s, "folder", side)).string());
+      files = list_folder(source_paths_.back(), rig_path);
     }
   }
   if (left_.size() != right_.size()) {
@@ -192,7 +193,7 @@ RigSequence::RigSequence(const std::string& rig_path, const std::string& root, c
     timestamps_ns_ = left_times;
   } else if (doc.contains("timestamps")) {
     const std::string path = (base / r.text(doc, "timestamps", "the rig")).string();
-    source_files_.push_back(path);
+    source_paths_.push_back(path);
     for (const auto& line : read_lines(path)) {
       if (trim(line.text)[0] == '#') continue;
       const int64_t t = std::llround(parse_double(line.text, path, line.number, "a timestamp in seconds") * 1e9);
@@ -214,8 +215,8 @@ RigSequence::RigSequence(const std::string& rig_path, const std::string& root, c
   }
 
   if (doc.contains("ground_truth")) {
-    source_files_.push_back((base / r.text(doc, "ground_truth", "the rig")).string());
-    const auto poses = read_tum_trajectory(source_files_.back());
+    source_paths_.push_back((base / r.text(doc, "ground_truth", "the rig")).string());
+    const auto poses = read_tum_trajectory(source_paths_.back());
     const double gap_s = doc.contains("ground_truth_max_gap_s") ? r.number(doc, "ground_truth_max_gap_s", "the rig") : 0.1;
     const Eigen::Isometry3d T_raw_rect = rectifier_ ? rectifier_->T_raw_rect_left() : Eigen::Isometry3d::Identity();
     for (const int64_t t : timestamps_ns_) {

@@ -32,7 +32,7 @@ class RigSequence : public StereoSequence {
   int64_t timestamp_ns(size_t i) const override { return timestamps_ns_.at(i); }
   bool has_ground_truth(size_t i) const override { return i < T_w_c_.size() && T_w_c_[i].has_value(); }
   Eigen::Isometry3d T_w_c(size_t i) const override;
-  std::vector<std::string> source_files() const override { return source_files_; }
+  std::vector<std::string> source_paths() const override { return source_paths_; }
 
  private:
   std::string name_;
@@ -43,7 +43,7 @@ class RigSequence : public StereoSequence {
   std::vector<std::string> left_, right_;
   std::vector<int64_t> timestamps_ns_;
   std::vector<std::optional<Eigen::Isometry3d>> T_w_c_;
-  std::vector<std::string> source_files_;
+  std::vector<std::string> source_paths_;
 };
 
 }  // namespace sfvo::dataset

@@ -57,9 +57,10 @@ class StereoSequence {
   /// Dense ground truth of frame i's left image: the fields selected by `fields` (DenseGroundTruth::Field
   /// bits) that the dataset has (all empty for datasets without it).
   virtual DenseGroundTruth dense_ground_truth(size_t i, unsigned fields = DenseGroundTruth::kAll) const { return {}; }
-  /// The dataset's own files that the sequence was read from besides its images (calibration,
-  /// timestamps, image lists, ground truth): what no output of a run may overwrite.
-  virtual std::vector<std::string> source_files() const { return {}; }
+  /// The dataset's own files and folders that the sequence is read from: calibration, timestamps,
+  /// image lists, ground truth and the image folders. What no output of a run may overwrite (frame
+  /// overlays are PNGs named by frame index, as KITTI's images are).
+  virtual std::vector<std::string> source_paths() const { return {}; }
 };
 
 }  // namespace sfvo::dataset

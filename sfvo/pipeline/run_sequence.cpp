@@ -79,15 +79,15 @@ void check_output_paths(const dataset::StereoSequence& sequence, const RunOption
   const std::pair<const char*, const std::string*> outputs[] = {
       {"--out", &options.trajectory_path},   {"--save-ground-truth", &options.ground_truth_path},
       {"--timing", &options.timing_path},    {"--covariance", &options.covariance_path},
-      {"--health", &options.health_path}};
-  const auto sources = sequence.source_files();
+      {"--health", &options.health_path},    {"--save-confidence", &options.confidence_dir}};
+  const auto sources = sequence.source_paths();
   std::vector<std::pair<const char*, fs::path>> seen;
   for (const auto& [flag, path] : outputs) {
     if (path->empty()) continue;
     std::error_code error;
     for (const auto& source : sources) {
       if (fs::equivalent(*path, source, error)) {
-        throw_input_error(*path, std::string(flag) + ": expected a file that is not one of " + sequence.name() +
+        throw_input_error(*path, std::string(flag) + ": expected a path that is not one of " + sequence.name() +
                                      "'s own, got " + source + ", which the run would overwrite");
       }
     }
@@ -95,7 +95,7 @@ void check_output_paths(const dataset::StereoSequence& sequence, const RunOption
     if (error) continue;  // an unreadable folder: the write itself reports it
     for (const auto& [other_flag, other] : seen) {
       if (other == resolved) {
-        throw_input_error(*path, std::string(flag) + ": expected another file than " + other_flag + "'s, got the same");
+        throw_input_error(*path, std::string(flag) + ": expected another path than " + other_flag + "'s, got the same");
       }
     }
     seen.emplace_back(flag, resolved);

@@ -137,7 +137,7 @@ TEST_CASE("EuRoC ground truth equals the camera trajectory the generator used", 
   // The generator's T_BS is not the identity, so skipping it would be caught.
   CHECK(euroc.cam0().T_BS.translation().norm() > 0.05);
   // What no output of a run may overwrite: the image lists, the calibration and the ground truth.
-  const auto sources = seq->source_files();
+  const auto sources = seq->source_paths();
   const std::string mav0 = tiny.root + "/SYNTH_01/mav0/";
   for (const char* file : {"cam0/data.csv", "cam1/sensor.yaml", "state_groundtruth_estimate0/data.csv"}) {
     CHECK(std::count(sources.begin(), sources.end(), mav0 + file) == 1);

@@ -103,7 +103,7 @@ TEST_CASE("a rectified rig reads image folders with a timestamps file", "[datase
   CHECK(rig.timestamp_ns(2) == kitti.timestamp_ns(2));
   CHECK(cv::norm(rig.frame(2).left, kitti.frame(2).left, cv::NORM_INF) == 0.0);
   CHECK_FALSE(rig.has_ground_truth(0));
-  const auto sources = rig.source_files();
+  const auto sources = rig.source_paths();
   CHECK(std::count(sources.begin(), sources.end(), dir + "/rig.json") == 1);
   CHECK(std::count(sources.begin(), sources.end(), tiny.root + "/sequences/00/times.txt") == 1);
 }

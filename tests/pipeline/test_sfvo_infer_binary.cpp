@@ -221,15 +221,22 @@ TEST_CASE("sfvo_infer refuses to write over the dataset's own files or one outpu
   const auto over_ground_truth = run_infer(base + " --out " + root + "/poses/../poses/00.txt");
   INFO(over_ground_truth.output);
   CHECK(over_ground_truth.exit_code == 2);
-  CHECK_THAT(over_ground_truth.output, Catch::Contains("--out: expected a file that is not one of kitti/00's own, got " + poses));
+  CHECK_THAT(over_ground_truth.output, Catch::Contains("--out: expected a path that is not one of kitti/00's own, got " + poses));
   CHECK(bytes(poses) == before);
   const auto over_times = run_infer(base + " --out " + root + "/t.txt --health " + root + "/sequences/00/times.txt");
   CHECK(over_times.exit_code == 2);
-  CHECK_THAT(over_times.output, Catch::Contains("--health: expected a file that is not one of kitti/00's own"));
+  CHECK_THAT(over_times.output, Catch::Contains("--health: expected a path that is not one of kitti/00's own"));
   const auto twice = run_infer(base + " --out " + root + "/t.txt --save-ground-truth " + root + "/./t.txt");
   CHECK(twice.exit_code == 2);
-  CHECK_THAT(twice.output, Catch::Contains("--save-ground-truth: expected another file than --out's, got the same"));
+  CHECK_THAT(twice.output, Catch::Contains("--save-ground-truth: expected another path than --out's, got the same"));
   CHECK(!fs::exists(root + "/t.txt"));
+  // Overlays are named by frame index, as the images are: into the image folder they would replace them.
+  const std::string image = root + "/sequences/00/image_2/000000.png";
+  const std::string image_before = bytes(image);
+  const auto over_images = run_infer(base + " --out " + root + "/t.txt --save-confidence " + root + "/sequences/00/image_2");
+  CHECK(over_images.exit_code == 2);
+  CHECK_THAT(over_images.output, Catch::Contains("--save-confidence: expected a path that is not one of kitti/00's own"));
+  CHECK(bytes(image) == image_before);
 }
 
 TEST_CASE("sfvo_infer rejects a sequence that does not exist with exit code 2", "[pipeline][infer]") {
