@@ -40,10 +40,14 @@ StderrCapture::~StderrCapture() {
   ::close(saved_);
 }
 
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 std::string StderrCapture::text() const {
   std::fflush(stderr);
-  std::ifstream in(path_);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return read_file(path_);
 }
 
 std::string make_temp_dir(const std::string& prefix) {

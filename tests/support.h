@@ -12,6 +12,9 @@ std::string shared_path(const std::string& relative);
 /// A fresh empty directory under the system temp dir, unique per call.
 std::string make_temp_dir(const std::string& prefix);
 
+/// The whole file, byte for byte (empty when it cannot be opened).
+std::string read_file(const std::string& path);
+
 /// True when CUDA tests can run; otherwise logs why they are skipped.
 bool cuda_or_skip();
 

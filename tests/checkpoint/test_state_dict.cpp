@@ -14,10 +14,7 @@ namespace {
 
 std::string fixture_checkpoint() { return sfvo::test::shared_path("fixtures/unimatch/flow/checkpoint.pth"); }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using sfvo::test::read_file;
 
 void write_file(const std::string& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 using sfvo::dataset::EurocSequence;
 namespace fs = std::filesystem;
@@ -23,13 +22,6 @@ bool sample(const cv::Mat& image, double x, double y, double* value) {
   auto at = [&](int yy, int xx) { return static_cast<double>(image.at<uint8_t>(yy, xx)); };
   *value = (1 - ay) * ((1 - ax) * at(y0, x0) + ax * at(y0, x0 + 1)) + ay * ((1 - ax) * at(y0 + 1, x0) + ax * at(y0 + 1, x0 + 1));
   return true;
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
 }
 
 }  // namespace
@@ -142,7 +134,7 @@ TEST_CASE("EuRoC dense ground truth of another rectification is refused, naming 
   CHECK_THROWS_WITH(EurocSequence(root, "SYNTH_01"),
                     Catch::Contains(yaml) && Catch::Contains("rectification of sensor.yaml") && Catch::Contains("188x120"));
 
-  std::string text = read_text(sfvo::test::tiny_euroc().root + "/SYNTH_01/mav0/dense_ground_truth/rectified_camera.yaml");
+  std::string text = sfvo::test::read_file(sfvo::test::tiny_euroc().root + "/SYNTH_01/mav0/dense_ground_truth/rectified_camera.yaml");
   text = text.substr(0, text.find("baseline_m"));
   std::ofstream(yaml) << text;
   CHECK_THROWS_WITH(EurocSequence(root, "SYNTH_01"), Catch::Contains(yaml) && Catch::Contains("baseline_m"));

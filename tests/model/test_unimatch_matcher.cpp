@@ -14,12 +14,8 @@
 
 namespace {
 
+using sfvo::test::read_file;
 using sfvo::test::unimatch_fixture;
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 }  // namespace
 

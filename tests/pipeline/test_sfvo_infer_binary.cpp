@@ -33,10 +33,7 @@ Run run_infer(const std::string& arguments) {
   const int status = std::system(command.c_str());
   Run r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::stringstream text;
-  text << in.rdbuf();
-  r.output = text.str();
+  r.output = test::read_file(log);
   return r;
 }
 
@@ -211,18 +208,14 @@ TEST_CASE("sfvo_infer warns before the run when left and right look swapped", "[
 TEST_CASE("sfvo_infer refuses to write over the dataset's own files or one output over another", "[pipeline][infer]") {
   const std::string root = copy_of_tiny_sequence();
   const std::string poses = root + "/poses/00.txt";
-  auto bytes = [](const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
-  const std::string before = bytes(poses);
+  const std::string before = test::read_file(poses);
   REQUIRE(!before.empty());
   const std::string base = "--correspondence gt --root " + root + " --sequence 00 --max-frames 3";
   const auto over_ground_truth = run_infer(base + " --out " + root + "/poses/../poses/00.txt");
   INFO(over_ground_truth.output);
   CHECK(over_ground_truth.exit_code == 2);
   CHECK_THAT(over_ground_truth.output, Catch::Contains("--out: expected a path that is not one of kitti/00's own, got " + poses));
-  CHECK(bytes(poses) == before);
+  CHECK(test::read_file(poses) == before);
   const auto over_times = run_infer(base + " --out " + root + "/t.txt --health " + root + "/sequences/00/times.txt");
   CHECK(over_times.exit_code == 2);
   CHECK_THAT(over_times.output, Catch::Contains("--health: expected a path that is not one of kitti/00's own"));
@@ -232,11 +225,11 @@ TEST_CASE("sfvo_infer refuses to write over the dataset's own files or one outpu
   CHECK(!fs::exists(root + "/t.txt"));
   // Overlays are named by frame index, as the images are: into the image folder they would replace them.
   const std::string image = root + "/sequences/00/image_2/000000.png";
-  const std::string image_before = bytes(image);
+  const std::string image_before = test::read_file(image);
   const auto over_images = run_infer(base + " --out " + root + "/t.txt --save-confidence " + root + "/sequences/00/image_2");
   CHECK(over_images.exit_code == 2);
   CHECK_THAT(over_images.output, Catch::Contains("--save-confidence: expected a path that is not one of kitti/00's own"));
-  CHECK(bytes(image) == image_before);
+  CHECK(test::read_file(image) == image_before);
 }
 
 TEST_CASE("sfvo_infer rejects a sequence that does not exist with exit code 2", "[pipeline][infer]") {
