@@ -179,6 +179,11 @@ RigSequence::RigSequence(const std::string& rig_path, const std::string& root, c
     if (s.contains("list")) {
       source_paths_.push_back((base / r.text(s, "list", side)).string());
       read_list(source_paths_.back(), base, &times, &files);
+      // A list may name images in any folder; each of them holds frames that a frame overlay
+      // named by index could overwrite, as an image folder does.
+      std::set<std::string> folders;
+      for (const auto& file : files) folders.insert(fs::path(file).parent_path().string());
+      source_paths_.insert(source_paths_.end(), folders.begin(), folders.end());
     } else {
       source_paths_.push_back((base / r.text(s, "folder", side)).string());
       files = list_folder(source_paths_.back(), rig_path);

@@ -83,6 +83,14 @@ TEST_CASE("a raw rig is rectified like EuRoC and carries its TUM ground truth", 
     REQUIRE(rig->has_ground_truth(i));
     CHECK((rig->T_w_c(i).matrix() - euroc.T_w_c(i).matrix()).cwiseAbs().maxCoeff() < 2e-4);
   }
+  // The folders the lists' images lie in are the dataset's too (sfvo_infer writes no overlay there).
+  const auto sources = rig->source_paths();
+  for (const std::string file : {"/rig.json", "/left.txt", "/right.txt", "/gt_tum.txt"})
+    CHECK(std::count(sources.begin(), sources.end(), dir + file) == 1);
+  const std::string mav0 = tiny.root + "/SYNTH_01/mav0";
+  CHECK(std::count(sources.begin(), sources.end(), mav0 + "/cam0/data") == 1);
+  CHECK(std::count(sources.begin(), sources.end(), mav0 + "/cam1/data") == 1);
+  CHECK(sources.size() == 6);
 }
 
 TEST_CASE("a rectified rig reads image folders with a timestamps file", "[dataset][rig]") {

@@ -13,7 +13,8 @@
 # evaluation, rows added to a table, or a newer sfvo_eval). `tools/results/results_table.py --axes
 # OUT_DIR` gives the same runs' RPE by camera axis (biases, and yaw traded against sideways motion).
 # Each run leaves METHOD/SEQUENCE.{txt,json,log,png}, -timing.csv and -gt.txt (the ground truth of
-# its own frames, which it is evaluated against); data/SEQUENCE/groundtruth.txt is written once.
+# its own frames, which it is evaluated against); data/SEQUENCE/groundtruth.txt is written once, from
+# the classic run.
 # Environment: SFVO_BUILD_DIR (build), SFVO_RESULTS_FRAMES (60), SFVO_RESULTS_MODEL_ARGS (more
 # sfvo_infer flags for every model row, split at spaces), SFVO_RESULTS_SEQUENCES (which of
 # the sequences below; default the two KITTI-layout ones every earlier table used; the _b and _c
@@ -121,9 +122,12 @@ run() {  # run METHOD SEQUENCE LAYOUT ARGS...: one sfvo_infer run and its evalua
   fi
   # Runs reused from before session 36 have no file of their own.
   [ -f "$gt" ] || gt=$shared_gt
-  # The sequence's ground truth (for the still row and the tools/results scripts) is written once,
-  # by the first run that finished (classic runs first), and replaced whole.
-  if [ ! -f "$shared_gt" ] && [ -f "$gt" ]; then cp "$gt" "$shared_gt.part" && mv "$shared_gt.part" "$shared_gt"; fi
+  # The sequence's ground truth (for the still row and the tools/results scripts) is the classic
+  # run's, which has every frame (no SFVO_RESULTS_MODEL_ARGS such as --max-frames), written once and
+  # replaced whole. Whatever order the runs come in, a model run never writes it.
+  if [ "$method" = classic ] && [ ! -f "$shared_gt" ] && [ -f "$gt" ]; then
+    cp "$gt" "$shared_gt.part" && mv "$shared_gt.part" "$shared_gt"
+  fi
   "$build/tools/sfvo_eval" --gt "$gt" --est "$out/$method/$name.txt" --format "$format" \
     --json "$out/$method/$name.json" --plot "$out/$method/$name.png" >/dev/null ||
     echo "evaluate.sh: sfvo_eval of $method on $name failed" >&2
