@@ -33,16 +33,19 @@ int main(int argc, char** argv) {
                                                                     args["pairs"].as<size_t>(), opened.sequence->name());
     std::printf("sfvo_correspondence_error: %s, %zu pairs at %ldx%ld; end-point error at 1/8 (pixels of the 1/8 grid);\n"
                 "weighted: each cell by the head's translation weight of its direction; outliers: cells off by more\n"
-                "than %.0f px at 1/8\n",
+                "than %.0f px at 1/8; gain: how much of the true field the prediction carries along it (1: no\n"
+                "shrinking toward zero)\n",
                 study.sequence.c_str(), study.pairs, static_cast<long>(study.width), static_cast<long>(study.height),
                 sfvo::experiment::kOutlierCells);
-    std::printf("%-9s %10s %10s  %12s %12s  %16s  %14s %14s  %9s %9s\n", "field", "mean", "median", "zero mean",
-                "zero median", "pairs below zero", "weighted mean", "weighted zero", "outliers", "zero's");
+    std::printf("%-9s %10s %10s  %12s %12s  %16s  %14s %14s  %9s %9s  %6s %14s\n", "field", "mean", "median",
+                "zero mean", "zero median", "pairs below zero", "weighted mean", "weighted zero", "outliers", "zero's",
+                "gain", "weighted gain");
     nlohmann::json fields = nlohmann::json::object();
     for (const auto& f : study.fields) {
-      std::printf("%-9s %10.4f %10.4f  %12.4f %12.4f  %14.0f %%  %14.4f %14.4f  %7.1f %% %7.1f %%\n", f.field.c_str(),
-                  f.mean, f.median, f.zero_mean, f.zero_median, 100.0 * f.beats_zero_share, f.weighted_mean,
-                  f.weighted_zero_mean, 100.0 * f.outlier_share, 100.0 * f.zero_outlier_share);
+      std::printf("%-9s %10.4f %10.4f  %12.4f %12.4f  %14.0f %%  %14.4f %14.4f  %7.1f %% %7.1f %%  %6.3f %14.3f\n",
+                  f.field.c_str(), f.mean, f.median, f.zero_mean, f.zero_median, 100.0 * f.beats_zero_share,
+                  f.weighted_mean, f.weighted_zero_mean, 100.0 * f.outlier_share, 100.0 * f.zero_outlier_share, f.gain,
+                  f.weighted_gain);
       fields[f.field] = {{"mean", f.mean},
                          {"median", f.median},
                          {"zero_mean", f.zero_mean},
@@ -52,6 +55,8 @@ int main(int argc, char** argv) {
                          {"weighted_zero_mean", f.weighted_zero_mean},
                          {"outlier_share", f.outlier_share},
                          {"zero_outlier_share", f.zero_outlier_share},
+                         {"gain", f.gain},
+                         {"weighted_gain", f.weighted_gain},
                          {"pair_errors", f.pair_errors},
                          {"pair_zero_errors", f.pair_zero_errors}};
     }

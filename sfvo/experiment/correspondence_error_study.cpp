@@ -17,6 +17,7 @@ namespace {
 struct CellErrors {
   double weighted = NAN, weighted_zero = NAN;  // NaN when no valid cell has weight
   double outliers = NAN, zero_outliers = NAN;  // NaN when no cell is valid
+  double gain = NAN, weighted_gain = NAN;
 };
 
 // The errors of `prediction` and of a zero field against `field` at the prediction's grid, over
@@ -41,10 +42,28 @@ CellErrors cell_errors(const torch::Tensor& prediction, const torch::Tensor& fie
     out.weighted = (w * error).sum().item<double>() / mass;
     out.weighted_zero = (w * zero).sum().item<double>() / mass;
   }
+  out.gain = field_gain(prediction, target.values, target.valid, torch::ones_like(weight));
+  out.weighted_gain = field_gain(prediction, target.values, target.valid, weight);
   return out;
 }
 
+double mean_of(const std::vector<double>& values) {
+  // A plain mean: NaN stays visible, which a sort for a median must not see.
+  return std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+}
+
 }  // namespace
+
+double field_gain(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid,
+                  const torch::Tensor& weight) {
+  const auto w = weight.to(torch::kFloat64) * valid.to(torch::kFloat64);
+  const auto p = prediction.to(torch::kFloat64), t = target.to(torch::kFloat64);
+  const double along = (w * (p * t).sum(1, /*keepdim=*/true)).sum().item<double>();
+  const double length = (w * (t * t).sum(1, /*keepdim=*/true)).sum().item<double>();
+  // A hundredth of a 1/8-grid pixel squared over the whole field: no motion to measure.
+  if (!(length > 1e-4)) return NAN;
+  return along / length;
+}
 
 CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, const dataset::StereoPairDataset& pairs,
                                                     size_t count, const std::string& sequence_name,
@@ -52,7 +71,8 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
   count = count == 0 ? pairs.size() : std::min(count, pairs.size());
   if (count == 0) throw InputError(sequence_name + ": expected at least one frame pair, got none");
   const char* names[] = {"stereo_t", "flow_fwd", "flow_bwd"};
-  std::vector<double> errors[3], zero[3], weighted[3], weighted_zero[3], outliers[3], zero_outliers[3];
+  std::vector<double> errors[3], zero[3], weighted[3], weighted_zero[3], outliers[3], zero_outliers[3], gain[3],
+      weighted_gain[3];
   CorrespondenceErrorStudy study;
   study.sequence = sequence_name;
   study.pairs = count;
@@ -86,6 +106,8 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
       weighted_zero[f].push_back(cells.weighted_zero);
       outliers[f].push_back(cells.outliers);
       zero_outliers[f].push_back(cells.zero_outliers);
+      gain[f].push_back(cells.gain);
+      weighted_gain[f].push_back(cells.weighted_gain);
     }
   }
   for (int f = 0; f < 3; ++f) {
@@ -99,13 +121,12 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     size_t below = 0;
     for (size_t k = 0; k < count; ++k) below += errors[f][k] < zero[f][k] ? 1 : 0;
     e.beats_zero_share = static_cast<double>(below) / static_cast<double>(count);
-    // Plain means: these may hold NaN, which a sort for the median must not see.
-    e.weighted_mean = std::accumulate(weighted[f].begin(), weighted[f].end(), 0.0) / static_cast<double>(count);
-    e.weighted_zero_mean =
-        std::accumulate(weighted_zero[f].begin(), weighted_zero[f].end(), 0.0) / static_cast<double>(count);
-    e.outlier_share = std::accumulate(outliers[f].begin(), outliers[f].end(), 0.0) / static_cast<double>(count);
-    e.zero_outlier_share =
-        std::accumulate(zero_outliers[f].begin(), zero_outliers[f].end(), 0.0) / static_cast<double>(count);
+    e.weighted_mean = mean_of(weighted[f]);
+    e.weighted_zero_mean = mean_of(weighted_zero[f]);
+    e.outlier_share = mean_of(outliers[f]);
+    e.zero_outlier_share = mean_of(zero_outliers[f]);
+    e.gain = mean_of(gain[f]);
+    e.weighted_gain = mean_of(weighted_gain[f]);
     e.pair_errors = errors[f];
     e.pair_zero_errors = zero[f];
     study.fields.push_back(e);

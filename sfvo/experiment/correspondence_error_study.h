@@ -27,12 +27,23 @@ struct FieldError {
   /// field's: a mean error can be a few cells gone far astray (a wrong match in the global
   /// correlation) or every cell a little off, and the two need different mending.
   double outlier_share = 0.0, zero_outlier_share = 0.0;
+  /// How much of the true field the prediction carries along it (field_gain, mean over the pairs),
+  /// plain and weighted as above: under 1, the field is shrunk toward zero, and a pose solved
+  /// from flow shrunk so comes out with too short a translation (session 37: an error that a lower
+  /// mean end-point error can hide). NaN when some pair has no motion to measure or no weight.
+  double gain = 0.0, weighted_gain = 0.0;
   /// Each pair's mean error and zero-field error, in pair order.
   std::vector<double> pair_errors, pair_zero_errors;
 };
 
 /// An outlier cell is off by more than this many pixels of the 1/8 grid (8 px at full size).
 constexpr double kOutlierCells = 1.0;
+
+/// The least-squares factor g that makes g * target closest to `prediction` over the cells where
+/// `valid` is set, each weighted by `weight`: sum(w p.t) / sum(w t.t). Fields [N, C, h, w], valid
+/// and weight [N, 1, h, w]. NaN when the weighted target has no length (nothing moves, or no weight).
+double field_gain(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid,
+                  const torch::Tensor& weight);
 
 struct CorrespondenceErrorStudy {
   std::string sequence;

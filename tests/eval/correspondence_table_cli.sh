@@ -5,20 +5,28 @@
 set -u
 python="$1"; script="$2"; tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-field() {  # field MEAN ZERO_MEAN MEDIAN ZERO_MEDIAN OUTLIERS ZERO_OUTLIERS BEATS
+field() {  # field MEAN ZERO_MEAN MEDIAN ZERO_MEDIAN OUTLIERS ZERO_OUTLIERS BEATS [GAIN WEIGHTED_GAIN]
   echo "{\"mean\": $1, \"zero_mean\": $2, \"median\": $3, \"zero_median\": $4, \"outlier_share\": $5,"
+  [ $# -gt 7 ] && echo " \"gain\": $8, \"weighted_gain\": $9,"
   echo " \"zero_outlier_share\": $6, \"beats_zero_share\": $7, \"pair_errors\": [1, 2]}"
 }
 {
   echo "{\"sequence\": \"euroc/SYNTH_01\", \"pairs\": 60, \"width\": 512, \"height\": 320, \"fields\": {"
   echo "\"stereo_t\": $(field 0.4834 1.436 0.45 1.37 0.071 0.685 1.0),"
-  echo "\"flow_fwd\": $(field 0.7442 0.2801 0.3069 0.2784 0.106 0.0053 0.4333),"
-  echo "\"flow_bwd\": $(field 0.5178 0.2801 0.2717 0.2789 0.124 0.005 0.53)}}"
+  echo "\"flow_fwd\": $(field 0.7442 0.2801 0.3069 0.2784 0.106 0.0053 0.4333 0.4196 0.3661),"
+  echo "\"flow_bwd\": $(field 0.5178 0.2801 0.2717 0.2789 0.124 0.005 0.53 0.49 null)}}"
 } >"$tmp/a.json"
 "$python" "$script" textured@euroc_static="$tmp/a.json" >"$tmp/table.md" || fail "script failed"
 [ "$(wc -l <"$tmp/table.md")" = 3 ] || fail "expected header, rule and 1 row: $(cat "$tmp/table.md")"
-row='| textured | euroc_static | 60 | 0.483 (1.436) | 0.744 (0.280) | 0.307 (0.278) | 0.518 (0.280) | 0.272 (0.279) | 43 % | 10.6 % (0.5 %) | 12.4 % (0.5 %) |'
+row='| textured | euroc_static | 60 | 0.483 (1.436) | 0.744 (0.280) | 0.307 (0.278) | 0.518 (0.280) | 0.272 (0.279) | 43 % | 10.6 % (0.5 %) | 12.4 % (0.5 %) | 0.42 (0.37) | 0.49 (n/a) |'
 grep -qxF "$row" "$tmp/table.md" || fail "row: $(tail -1 "$tmp/table.md")"
+# A file from before the gains were measured has none: n/a, not a failure.
+sed -e 's/"gain": [^,]*, "weighted_gain": [^,]*,//' "$tmp/a.json" >"$tmp/old.json"
+grep -q '"gain"' "$tmp/old.json" && fail "the gains were not removed from old.json"
+"$python" "$script" old@s="$tmp/old.json" | tail -1 | grep -qF '| n/a (n/a) | n/a (n/a) |' || fail "old file: $("$python" "$script" old@s="$tmp/old.json")"
+sed 's/"gain": 0.4196/"gain": "high"/' "$tmp/a.json" >"$tmp/text.json"
+if "$python" "$script" m@s="$tmp/text.json" >/dev/null 2>"$tmp/err"; then fail "a text gain passed"; fi
+grep -q 'text.json: fields.flow_fwd.gain: expected a finite number or null' "$tmp/err" || fail "error: $(cat "$tmp/err")"
 
 sed 's/"zero_median": 0.2784/"zero_median": NaN/' "$tmp/a.json" >"$tmp/nan.json"
 if "$python" "$script" m@s="$tmp/nan.json" >/dev/null 2>"$tmp/err"; then fail "a NaN figure passed"; fi

@@ -83,6 +83,18 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   REQUIRE(one.fields[1].pair_errors.size() == 1);
   CHECK(one.fields[1].pair_errors[0] == one.fields[1].mean);
   CHECK(one.fields[1].pair_zero_errors[0] == one.fields[1].zero_mean);
+  // Gains, measured: the disparity carries 0.54 of the true one (its error, 0.55 px, is mostly
+  // that shrinking: 0.46 of the 1.26 px the true disparity measures), both flows 0.12-0.15 (no
+  // better than zero, above). A field taken for another, or a gain of the error, would miss these.
+  CHECK(study.fields[0].gain == Approx(0.54).margin(0.05));
+  CHECK(study.fields[0].weighted_gain == Approx(0.54).margin(0.05));
+  CHECK(study.fields[1].gain < 0.3);
+  CHECK(study.fields[2].gain < 0.3);
+  for (const auto& f : study.fields) {
+    CAPTURE(f.field, f.gain, f.weighted_gain);
+    CHECK(f.gain > 0.0);
+    CHECK(std::isfinite(f.weighted_gain));
+  }
   REQUIRE(study.fields[2].pair_errors.size() == study.pairs);
   CHECK(study.fields[2].pair_errors[0] == Approx(one.fields[2].mean).epsilon(1e-6));
 
@@ -93,6 +105,7 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   const auto floor = experiment::study_correspondence_error(untrained, *opened.pairs, 0, "kitti/00");
   CAPTURE(floor.fields[0].mean);
   CHECK(floor.fields[0].mean > 1.5 * study.fields[0].mean);
+  CHECK(floor.fields[0].gain > 1.5);  // measured 2.47: random disparity, far too long
 
   // A head whose weights are all 0 (its output layers' biases far below the sigmoid's range):
   // no weighted error exists, and none is made up.
@@ -109,7 +122,37 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
     CHECK(std::isfinite(f.mean));
     CHECK(std::isnan(f.weighted_mean));
     CHECK(std::isnan(f.weighted_zero_mean));
+    CHECK(std::isnan(f.weighted_gain));
+    CHECK(std::isfinite(f.gain));
   }
+}
+
+TEST_CASE("the field gain is the share of the true field a prediction carries along it", "[experiment][correspondence]") {
+  torch::manual_seed(3);
+  const auto target = torch::randn({1, 2, 6, 8}, torch::kFloat64);
+  const auto valid = torch::ones({1, 1, 6, 8}, torch::kBool);
+  const auto uniform = torch::ones({1, 1, 6, 8}, torch::kFloat32);
+  // Half the field plus an error at right angles to it in every cell (x, y) -> (-y, x): 0.5 exactly,
+  // though the end-point error alone would not tell a shrunk field from a noisy one.
+  const auto across = torch::stack({-target.select(1, 1), target.select(1, 0)}, 1);
+  CHECK(experiment::field_gain(0.5 * target + 0.3 * across, target, valid, uniform) == Approx(0.5).epsilon(1e-12));
+  CHECK(experiment::field_gain(target, target, valid, uniform) == Approx(1.0).epsilon(1e-12));
+  CHECK(experiment::field_gain(torch::zeros_like(target), target, valid, uniform) == 0.0);
+  // Weights pick cells: a prediction right on the left half and zero on the right half has gain 1
+  // where only the left half has weight.
+  auto half = target.clone();
+  half.narrow(3, 4, 4).zero_();
+  auto left = torch::zeros({1, 1, 6, 8}, torch::kFloat32);
+  left.narrow(3, 0, 4).fill_(1.0);
+  CHECK(experiment::field_gain(half, target, valid, left) == Approx(1.0).epsilon(1e-12));
+  CHECK(experiment::field_gain(half, target, valid, uniform) < 0.9);
+  // Invalid cells do not count, and no motion (or no weight, or no valid cell) gives NaN, not 0.
+  auto valid_left = valid.clone();
+  valid_left.narrow(3, 4, 4).fill_(false);
+  CHECK(experiment::field_gain(half, target, valid_left, uniform) == Approx(1.0).epsilon(1e-12));
+  CHECK(std::isnan(experiment::field_gain(target, torch::zeros_like(target), valid, uniform)));
+  CHECK(std::isnan(experiment::field_gain(target, target, valid, torch::zeros_like(uniform))));
+  CHECK(std::isnan(experiment::field_gain(target, target, torch::zeros_like(valid), uniform)));
 }
 
 TEST_CASE("the correspondence study refuses pairs without dense ground truth and sizes off the grid",

@@ -6,6 +6,11 @@ Each cell is a figure of the model's correspondences with the zero field's in br
 and the median over the pairs of each pair's mean end-point error at 1/8 (pixels of the 1/8 grid),
 and the share of outlier cells (off by more than 1 px at 1/8). The mean and the median both matter: a few pairs off by tens of pixels
 move the mean of 60 pairs above a zero field's while the median stays below it.
+
+The gain columns are each flow's gain, plain and (in brackets) weighted by the head's translation
+weights: how much of the true field the flow carries along it (1: none of it shrunk toward zero).
+A shrunk flow gives too short a translation even where its end-point error is low. Files written
+before sfvo_correspondence_error measured gains (or a gain with no motion or weight: null) show n/a.
 """
 import json
 import math
@@ -34,6 +39,19 @@ def read_errors(label, path):
     return errors
 
 
+def gain_cell(field, path, name):
+    values = []
+    for key in ("gain", "weighted_gain"):
+        value = field.get(key)
+        if value is None:
+            values.append("n/a")
+        elif isinstance(value, (int, float)) and math.isfinite(value):
+            values.append(f"{value:.2f}")
+        else:
+            raise SystemExit(f"correspondence_table.py: {path}: fields.{name}.{key}: expected a finite number or null")
+    return f"{values[0]} ({values[1]})"
+
+
 def cell(field, key, zero_key, percent=False):
     if percent:
         return f"{100 * field[key]:.1f} % ({100 * field[zero_key]:.1f} %)"
@@ -60,9 +78,11 @@ def main(argv):
                      cell(f["flow_bwd"], "mean", "zero_mean"), cell(f["flow_bwd"], "median", "zero_median"),
                      f"{100 * f['flow_fwd']['beats_zero_share']:.0f} %",
                      cell(f["flow_fwd"], "outlier_share", "zero_outlier_share", percent=True),
-                     cell(f["flow_bwd"], "outlier_share", "zero_outlier_share", percent=True)])
+                     cell(f["flow_bwd"], "outlier_share", "zero_outlier_share", percent=True),
+                     gain_cell(f["flow_fwd"], path, "flow_fwd"), gain_cell(f["flow_bwd"], path, "flow_bwd")])
     header = ["model", "sequence", "pairs", "stereo_t mean", "flow_fwd mean", "flow_fwd median", "flow_bwd mean",
-              "flow_bwd median", "flow_fwd pairs below zero", "flow_fwd outliers", "flow_bwd outliers"]
+              "flow_bwd median", "flow_fwd pairs below zero", "flow_fwd outliers", "flow_bwd outliers",
+              "flow_fwd gain (weighted)", "flow_bwd gain (weighted)"]
     print("| " + " | ".join(header) + " |")
     print("|" + " --- |" * len(header))
     for cells in rows:
