@@ -9,6 +9,7 @@ sfvo_add_library(sfvo_evaluation
     statistics.cpp
     ate.cpp
     rpe.cpp
+    translation_scale.cpp
     axis_errors.cpp
     kitti_metrics.cpp
     evaluation.cpp

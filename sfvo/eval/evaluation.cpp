@@ -2,6 +2,7 @@
 
 #include "sfvo/eval/ate.h"
 #include "sfvo/eval/rpe.h"
+#include "sfvo/eval/translation_scale.h"
 #include "sfvo/eval/trajectory_io.h"
 
 #include <algorithm>
@@ -31,7 +32,9 @@ double largest_position_m(const Trajectory& trajectory) {
 void require_finite_figures(const EvaluationResult& result, const std::string& gt_path, const std::string& est_path) {
   const bool kitti_finite =
       !result.kitti || (std::isfinite(result.kitti->t_err_percent) && std::isfinite(result.kitti->r_err_deg_per_100m));
-  if (finite(result.ate_m) && finite(result.rpe_translation_m) && finite(result.rpe_rotation_deg) && kitti_finite) return;
+  if (finite(result.ate_m) && finite(result.rpe_translation_m) && finite(result.rpe_rotation_deg) &&
+      finite(result.rpe_translation_scale.share) && kitti_finite)
+    return;
   std::ostringstream message;
   message << gt_path << " and " << est_path << ": expected finite errors, got inf or NaN (largest position coordinate "
           << largest_position_m(result.gt) << " m in the ground truth, " << largest_position_m(result.est_aligned)
@@ -59,6 +62,7 @@ EvaluationResult evaluate_trajectories(const Trajectory& gt, const std::string& 
   result.rpe_translation_m = compute_statistics(rpe.translation_m);
   result.rpe_rotation_deg = compute_statistics(rpe.rotation_deg);
   result.rpe_axes = axis_errors(rpe);
+  result.rpe_translation_scale = translation_scale(result.gt, result.est_aligned, options.rpe_delta_frames);
   result.kitti = kitti_odometry_errors(result.gt, result.est_aligned, options.kitti);
   require_finite_figures(result, gt_path, est_path);
   return result;

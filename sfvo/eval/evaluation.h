@@ -9,6 +9,7 @@
 #include "sfvo/eval/kitti_metrics.h"
 #include "sfvo/eval/statistics.h"
 #include "sfvo/eval/trajectory.h"
+#include "sfvo/eval/translation_scale.h"
 #include "sfvo/eval/umeyama.h"
 
 namespace sfvo::eval {
@@ -32,6 +33,9 @@ struct EvaluationResult {
   ErrorStatistics rpe_translation_m;   ///< count 0 when fewer than two poses matched.
   ErrorStatistics rpe_rotation_deg;
   AxisErrors rpe_axes;                 ///< The same RPE by axis of the camera frame.
+  /// The estimate's frame-to-frame translation along the true one, as a share of its length (1
+  /// for sim3 alignment's scale-corrected estimate, on average, by construction).
+  TranslationScale rpe_translation_scale;
   std::optional<KittiOdometryErrors> kitti;  ///< nullopt when the path is shorter than every segment.
   std::vector<double> ate_errors_m;    ///< Per matched pose.
   Trajectory gt;                       ///< Matched ground truth poses.

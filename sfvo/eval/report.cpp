@@ -72,6 +72,11 @@ nlohmann::json to_json(const EvaluationResult& result) {
   json["rpe_rot_deg_max"] = value_or_null(rpe, result.rpe_rotation_deg.max);
   // By axis of the camera frame: biases (the means) and errors that trade against each other.
   json["rpe_axes"] = axis_json(result.rpe_axes);
+  // Steps too short (under 1) or too long, apart from their direction: null when nothing moves.
+  const ErrorStatistics& share = result.rpe_translation_scale.share;
+  json["rpe_trans_scale_median"] = value_or_null(share.count > 0, share.median);
+  json["rpe_trans_scale_mean"] = value_or_null(share.count > 0, share.mean);
+  json["rpe_trans_scale_pairs"] = share.count;
   json["kitti_t_err_percent"] = value_or_null(kitti, kitti ? result.kitti->t_err_percent : 0.0);
   json["kitti_r_err_deg_per_100m"] = value_or_null(kitti, kitti ? result.kitti->r_err_deg_per_100m : 0.0);
   json["matched_poses"] = result.matched_poses;
@@ -103,6 +108,14 @@ std::string format_report(const EvaluationResult& result) {
         << xyz_text(axes.translation_rmse_m, 4) << "\n"
         << "    rotation [deg]   mean " << xyz_text(axes.rotation_mean_deg, 4) << "  rmse "
         << xyz_text(axes.rotation_rmse_deg, 4) << "\n";
+    const ErrorStatistics& share = result.rpe_translation_scale.share;
+    out << "  translation along the true motion, share of its length: ";
+    if (share.count > 0) {
+      out << "median " << fixed(share.median, 4) << "  mean " << fixed(share.mean, 4) << " (" << share.count
+          << " pairs that move)\n";
+    } else {
+      out << "n/a (no pair moves 1 mm)\n";
+    }
   } else {
     out << "RPE: n/a (fewer than two matched poses)\n";
   }

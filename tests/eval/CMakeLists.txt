@@ -6,6 +6,7 @@ sfvo_add_test(test_eval
     test_rotation_angle.cpp
     test_statistics.cpp
     test_axis_errors.cpp
+    test_translation_scale.cpp
     test_kitti_metrics.cpp
     test_report.cpp
     test_evaluation_fixture.cpp

@@ -44,6 +44,7 @@ TEST_CASE("the JSON report has exactly the documented keys and null for undefine
   CHECK(keys == std::set<std::string>{"ate_rmse", "ate_mean", "ate_median", "ate_std", "ate_min", "ate_max",
                                       "rpe_trans_rmse", "rpe_trans_mean", "rpe_trans_median", "rpe_trans_max",
                                       "rpe_rot_deg_rmse", "rpe_rot_deg_mean", "rpe_rot_deg_median", "rpe_rot_deg_max", "rpe_axes",
+                                      "rpe_trans_scale_median", "rpe_trans_scale_mean", "rpe_trans_scale_pairs",
                                       "kitti_t_err_percent", "kitti_r_err_deg_per_100m", "matched_poses",
                                       "alignment"});
   CHECK(json["kitti_t_err_percent"].is_null());

@@ -9,9 +9,12 @@ import json
 import pathlib
 import sys
 
-# The RPE median beside its rmse: one bad frame makes the rmse alone look like a uniform error.
+# The RPE median beside its rmse: one bad frame makes the rmse alone look like a uniform error. The
+# step scale (the estimate's step along the true one, as a share of it) tells steps too short from
+# steps in a wrong direction; JSON files from before sfvo_eval measured it show n/a.
 COLUMNS = [("ate_rmse", "ATE rmse (m)", 3), ("rpe_trans_rmse", "RPE_t rmse (m)", 4),
-           ("rpe_trans_median", "RPE_t median (m)", 4), ("rpe_rot_deg_rmse", "RPE_r rmse (deg)", 3), ("kitti_t_err_percent", "KITTI t_err (%)", 2),
+           ("rpe_trans_median", "RPE_t median (m)", 4), ("rpe_trans_scale_median", "step scale median", 2),
+           ("rpe_rot_deg_rmse", "RPE_r rmse (deg)", 3), ("kitti_t_err_percent", "KITTI t_err (%)", 2),
            ("kitti_r_err_deg_per_100m", "KITTI r_err (deg/100 m)", 2), ("matched_poses", "poses", 0)]
 
 # Camera axes x right, y down, z forward: pitch is about x, yaw about y.
