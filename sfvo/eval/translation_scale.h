@@ -11,7 +11,7 @@ namespace sfvo::eval {
 /// length: s_k = t_est . t_gt / |t_gt|^2 for the relative motions between poses k and k + delta
 /// (those of relative_pose_errors). 1 is the right length; under 1, steps too short, which the
 /// error's norm alone does not tell apart from steps in the wrong direction. Session 37: learned
-/// flow shrunk toward zero gave KITTI-layout models medians of 0.4-0.9.
+/// flow shrunk toward zero gave KITTI-layout models medians of 0.34-0.88.
 struct TranslationScale {
   ErrorStatistics share;           ///< of s_k over the pairs that move (count 0: none does)
   std::size_t still_pairs = 0;     ///< pairs left out: true motion under the threshold
