@@ -73,11 +73,12 @@ TEST_CASE("the validator reports per-sequence and mean ATE and RPE of a working 
     CHECK(has(metrics, name));
   }
   // Real numbers, not placeholders: an untrained network misses a moving camera by a positive,
-  // finite amount, and with one sequence the mean is that sequence's figure.
+  // finite amount, and with one sequence the mean is that sequence's figure. (Its steps may point
+  // backwards: a step scale may be negative.)
   for (const auto& [key, value] : metrics) {
     CAPTURE(key, value);
     CHECK(std::isfinite(value));
-    CHECK(value >= 0.0);
+    if (key.find("step_scale") == std::string::npos) CHECK(value >= 0.0);
   }
   CHECK(value_of(metrics, "kitti/00/ate_m") > 0.0);
   CHECK(value_of(metrics, "kitti/00/rpe_trans_m") > 0.0);
@@ -109,11 +110,16 @@ TEST_CASE("on sfvo_synth data the validator also reports the correspondence erro
     CHECK(value_of(metrics, "kitti/00/epe/" + field.field) == Approx(field.mean).epsilon(1e-6));
     CHECK(value_of(metrics, "kitti/00/epe_zero/" + field.field) == Approx(field.zero_mean).epsilon(1e-6));
     CHECK(value_of(metrics, "epe/" + field.field) == value_of(metrics, "kitti/00/epe/" + field.field));
+    CHECK(value_of(metrics, "kitti/00/gain/" + field.field) == Approx(field.gain).epsilon(1e-6));
+    CHECK(value_of(metrics, "gain/" + field.field) == value_of(metrics, "kitti/00/gain/" + field.field));
     // A zero field's error is the ground truth's mean length: the tiny sequence's camera moves and
     // its disparity is positive, so every one is well above 0.
     CHECK(field.zero_mean > 0.1);
   }
   CHECK(has(metrics, "ate_m"));
+  // The step scale of the validation trajectory, as sfvo_eval reports it (a moving camera: defined).
+  CHECK(has(metrics, "kitti/00/step_scale"));
+  CHECK(value_of(metrics, "step_scale") == value_of(metrics, "kitti/00/step_scale"));
 }
 
 TEST_CASE("a stop request cuts the validation short", "[experiment][validator]") {
