@@ -51,7 +51,7 @@ training::TrainResult train_experiment(const config::ExperimentConfig& config, c
 
   dataset::SampleOptions samples = config.data.samples;
   samples.require_pose = config.loss.supervision == model::Supervision::kPose;
-  samples.load_dense_ground_truth = config.loss.correspondence_supervision_weight > 0;
+  samples.load_dense_ground_truth = config.loss.correspondence_supervision_weight > 0 || config.loss.flow_gain_weight > 0;
   const auto train_sequences = dataset::open_sequence_sets(config.data.train);
   if (rank == 0) warn_about_calibration(train_sequences);
   auto train_set = std::make_shared<const dataset::StereoPairDataset>(train_sequences, samples);

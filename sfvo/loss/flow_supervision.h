@@ -23,4 +23,12 @@ ReducedField reduce_field(const torch::Tensor& field, const torch::Tensor& valid
 /// [B, 1, h, w]. Units: pixels of (h, w).
 torch::Tensor end_point_error(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid);
 
+/// Mean over the samples of |1 − g_b|, where g_b = Σ p·t / Σ t·t over sample b's valid pixels is the
+/// share of the target the prediction carries along it (experiment::field_gain's, per sample).
+/// The end-point error does not see a field shrunk toward zero as such, and a shrunk flow gives
+/// short translations (session 37); this term does. Samples whose target has no length (under
+/// 1e-4 px² in all) are left out; 0, still differentiable, when every sample is. Another
+/// extension beyond the paper. Shapes as end_point_error's.
+torch::Tensor gain_shortfall(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid);
+
 }  // namespace sfvo::loss

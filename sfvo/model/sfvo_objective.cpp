@@ -35,6 +35,8 @@ void ObjectiveOptions::validate() const {
   rule(correspondence_supervision_weight >= 0 && std::isfinite(correspondence_supervision_weight),
        "loss.correspondence_supervision_weight = " + number_text(correspondence_supervision_weight) +
            " violates >= 0 and finite");
+  rule(flow_gain_weight >= 0 && std::isfinite(flow_gain_weight),
+       "loss.flow_gain_weight = " + number_text(flow_gain_weight) + " violates >= 0 and finite");
   for (const auto& [key, value] : {std::pair{"translation_weight", terms.translation_weight},
                                    std::pair{"rotation_weight", terms.rotation_weight}}) {
     rule(value >= 0 && std::isfinite(value),
@@ -211,12 +213,22 @@ loss::LossTerms self_supervised_loss(const SfvoInputs& in, const SfvoOutput& out
   return terms;
 }
 
-loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight) {
+namespace {
+
+// How many times the targets' resolution is the output's (8 for the network's 1/8 grid).
+int64_t target_factor(const SfvoOutput& output, const DenseTargets& targets, const char* caller) {
   const int64_t factor = targets.disparity.size(2) / output.disparity_t.size(2);
   TORCH_CHECK(factor >= 1 && output.disparity_t.size(2) * factor == targets.disparity.size(2) &&
                   output.disparity_t.size(3) * factor == targets.disparity.size(3),
-              "correspondence_supervision_loss: expected targets at an integer multiple of the output's ",
-              output.disparity_t.sizes(), ", got ", targets.disparity.sizes());
+              caller, ": expected targets at an integer multiple of the output's ", output.disparity_t.sizes(), ", got ",
+              targets.disparity.sizes());
+  return factor;
+}
+
+}  // namespace
+
+loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight) {
+  const int64_t factor = target_factor(output, targets, "correspondence_supervision_loss");
   loss::LossTerms terms;
   auto term = [&](const char* name, const torch::Tensor& prediction, const torch::Tensor& field, const torch::Tensor& valid) {
     const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
@@ -233,22 +245,38 @@ loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const 
   return terms;
 }
 
+loss::LossTerms flow_gain_loss(const SfvoOutput& output, const DenseTargets& targets, double weight) {
+  const int64_t factor = target_factor(output, targets, "flow_gain_loss");
+  loss::LossTerms terms;
+  auto term = [&](const char* name, const torch::Tensor& prediction, const torch::Tensor& field, const torch::Tensor& valid) {
+    const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
+    terms.add(std::string("gain_shortfall/") + name, weight * loss::gain_shortfall(prediction, target.values, target.valid));
+  };
+  term("flow_fwd", output.flow_forward, targets.flow_forward, targets.flow_forward_valid);
+  term("flow_bwd", output.flow_backward, targets.flow_backward, targets.flow_backward_valid);
+  return terms;
+}
+
 loss::LossTerms objective(const SfvoInputs& inputs, const SfvoOutput& output, const torch::Tensor& T_next_cur,
                           const ObjectiveOptions& options, const DenseTargets* targets) {
   loss::LossTerms terms = options.supervision == Supervision::kSelf
                               ? self_supervised_loss(inputs, output, options)
                               : supervised_loss(inputs, output, T_next_cur, options.terms);
-  if (options.correspondence_supervision_weight > 0) {
-    const bool complete = targets != nullptr && targets->disparity.defined() && targets->disparity_valid.defined() &&
-                          targets->flow_forward.defined() && targets->flow_forward_valid.defined() &&
-                          targets->flow_backward.defined() && targets->flow_backward_valid.defined();
-    if (!complete) {
-      throw std::invalid_argument(
-          "loss.correspondence_supervision_weight > 0: expected dense ground-truth disparity and forward and backward "
-          "flow in every training sample (sfvo_synth data with stride 1), got a batch without them");
+  const bool complete = targets != nullptr && targets->disparity.defined() && targets->disparity_valid.defined() &&
+                        targets->flow_forward.defined() && targets->flow_forward_valid.defined() &&
+                        targets->flow_backward.defined() && targets->flow_backward_valid.defined();
+  for (const auto& [key, weight] : {std::pair{"correspondence_supervision_weight", options.correspondence_supervision_weight},
+                                    std::pair{"flow_gain_weight", options.flow_gain_weight}}) {
+    if (weight > 0 && !complete) {
+      throw std::invalid_argument(std::string("loss.") + key +
+                                  " > 0: expected dense ground-truth disparity and forward and backward flow in every "
+                                  "training sample (sfvo_synth data with stride 1), got a batch without them");
     }
+  }
+  if (options.correspondence_supervision_weight > 0) {
     terms.add_all("", correspondence_supervision_loss(output, *targets, options.correspondence_supervision_weight));
   }
+  if (options.flow_gain_weight > 0) terms.add_all("", flow_gain_loss(output, *targets, options.flow_gain_weight));
   return terms;
 }
 

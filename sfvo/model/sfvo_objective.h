@@ -29,6 +29,10 @@ struct ObjectiveOptions {
   /// end-point errors at 1/8 of the disparity at t and both flows. An extension beyond the paper
   /// for training UniMatch from random weights; 0 (the default) leaves them out.
   double correspondence_supervision_weight = 0.0;
+  /// λ_gain of the flows' gain shortfall against the same dense ground truth (loss::gain_shortfall
+  /// at 1/8, both directions): pushes a flow shrunk toward zero out to the true length. An
+  /// extension beyond the paper; 0 (the default) leaves it out.
+  double flow_gain_weight = 0.0;
   /// Throws std::invalid_argument naming every field that violates its rule.
   void validate() const;
 };
@@ -73,9 +77,15 @@ struct DenseTargets {
 /// field, i.e. the targets' mean length.
 loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight);
 
+/// λ_gain · (shortfall(flow_fwd) + shortfall(flow_bwd)) at the network's 1/8 grid
+/// (loss::gain_shortfall against the reduced targets), terms "gain_shortfall/flow_fwd" and
+/// "gain_shortfall/flow_bwd".
+loss::LossTerms flow_gain_loss(const SfvoOutput& output, const DenseTargets& targets, double weight);
+
 /// supervised_loss or self_supervised_loss by options.supervision (T_next_cur unused for kSelf),
-/// plus correspondence_supervision_loss when options.correspondence_supervision_weight > 0.
-/// Throws std::invalid_argument when that weight is set and `targets` is null or incomplete.
+/// plus correspondence_supervision_loss when options.correspondence_supervision_weight > 0 and
+/// flow_gain_loss when options.flow_gain_weight > 0.
+/// Throws std::invalid_argument when either weight is set and `targets` is null or incomplete.
 loss::LossTerms objective(const SfvoInputs& inputs, const SfvoOutput& output, const torch::Tensor& T_next_cur,
                           const ObjectiveOptions& options, const DenseTargets* targets = nullptr);
 

@@ -44,3 +44,42 @@ TEST_CASE("end_point_error is the mean Euclidean error over valid pixels with fi
   CHECK(prediction.grad()[0][0][0][2].item<double>() == 0.0);
   CHECK(end_point_error(prediction, target, torch::zeros({1, 1, 1, 3})).item<double>() == 0.0);
 }
+
+TEST_CASE("gain_shortfall is |1 - gain| per sample, blind to error across the field, with a safe still sample",
+          "[loss][epe]") {
+  torch::manual_seed(5);
+  const auto target = torch::randn({3, 2, 4, 6});
+  // Sample 0 carries 0.5 of its target, plus an error at right angles in every cell; sample 1 is
+  // 1.5 times too long; sample 2's target does not move, and is left out.
+  auto t = target.clone();
+  t[2].zero_();
+  const auto across = torch::stack({-t.select(1, 1), t.select(1, 0)}, 1);
+  auto prediction = torch::stack({0.5 * t[0] + 0.7 * across[0], 1.5 * t[1], torch::randn({2, 4, 6})}).requires_grad_(true);
+  const auto valid = torch::ones({3, 1, 4, 6}, torch::kBool);
+  const auto shortfall = gain_shortfall(prediction, t, valid);
+  CHECK(shortfall.item<double>() == Approx((0.5 + 0.5) / 2).epsilon(1e-5));
+  shortfall.backward();
+  CHECK(torch::isfinite(prediction.grad()).all().item<bool>());
+  CHECK(prediction.grad()[2].abs().max().item<double>() == 0.0);
+  // Sample 0 is too short: descending the gradient lengthens it along its target.
+  CHECK((prediction.grad()[0] * t[0]).sum().item<double>() < 0.0);
+  CHECK((prediction.grad()[1] * t[1]).sum().item<double>() > 0.0);
+  // The exact field has none; invalid cells and non-finite targets do not count.
+  CHECK(gain_shortfall(t, t, valid).item<double>() == Approx(0.0).margin(1e-6));
+  auto half_valid = valid.clone();
+  half_valid.narrow(3, 3, 3).fill_(false);
+  auto broken = t.clone();
+  broken.narrow(3, 3, 3).fill_(std::numeric_limits<float>::quiet_NaN());
+  auto left_only = (0.5 * t).clone();
+  left_only.narrow(3, 3, 3).fill_(100.0f);
+  CHECK(gain_shortfall(left_only.narrow(0, 0, 2), t.narrow(0, 0, 2), half_valid.narrow(0, 0, 2)).item<double>() ==
+        Approx(0.5).epsilon(1e-5));
+  CHECK(gain_shortfall(left_only.narrow(0, 0, 2), broken.narrow(0, 0, 2), valid.narrow(0, 0, 2)).item<double>() ==
+        Approx(0.5).epsilon(1e-5));
+  // Nothing moves: 0, with a graph to back-propagate through.
+  const auto still = torch::randn({1, 2, 4, 6}).requires_grad_(true);
+  const auto none = gain_shortfall(still, torch::zeros({1, 2, 4, 6}), torch::ones({1, 1, 4, 6}));
+  CHECK(none.item<double>() == 0.0);
+  none.backward();
+  CHECK(still.grad().abs().max().item<double>() == 0.0);
+}

@@ -144,6 +144,42 @@ TEST_CASE("correspondence supervision adds lambda times the end-point errors at 
                     Catch::Contains("correspondence_supervision_weight"));
 }
 
+TEST_CASE("the flow gain term adds lambda times each flow's gain shortfall at 1/8", "[model][objective]") {
+  sfvo::model::SfvoOutput out;
+  out.disparity_t = torch::full({1, 1, 2, 4}, 1.5f);
+  out.flow_forward = torch::zeros({1, 2, 2, 4});
+  out.flow_forward.select(1, 0).fill_(1.0f);   // half of the 2 px at 1/8 below: shortfall 0.5
+  out.flow_backward = torch::zeros({1, 2, 2, 4});
+  out.flow_backward.select(1, 1).fill_(-3.0f);  // exact
+  out.flow_backward.select(1, 0).fill_(2.0f);   // across the motion: the gain does not see it
+  sfvo::model::DenseTargets targets;
+  targets.disparity = torch::full({1, 1, 16, 32}, 12.0f);
+  targets.disparity_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  targets.flow_forward = torch::zeros({1, 2, 16, 32});
+  targets.flow_forward.select(1, 0).fill_(16.0f);
+  targets.flow_forward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  targets.flow_backward = torch::zeros({1, 2, 16, 32});
+  targets.flow_backward.select(1, 1).fill_(-24.0f);
+  targets.flow_backward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  const auto terms = sfvo::model::flow_gain_loss(out, targets, 4.0);
+  CHECK(terms.term("gain_shortfall/flow_fwd").item<double>() == Approx(2.0).epsilon(1e-6));
+  CHECK(terms.term("gain_shortfall/flow_bwd").item<double>() == Approx(0.0).margin(1e-6));
+  CHECK(terms.total.item<double>() == Approx(2.0).epsilon(1e-6));
+
+  // Through the objective: only with its weight set, and refused without dense targets.
+  sfvo::model::ObjectiveOptions options;
+  options.supervision = sfvo::model::Supervision::kSelf;
+  auto scene = sfvo::test::plane_scene(64, 128, 8.0, 0.5, 4);
+  sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  const auto full = net->forward(scene.inputs);
+  CHECK_NOTHROW(sfvo::model::objective(scene.inputs, full, scene.T_next_cur, options, nullptr));
+  options.flow_gain_weight = 1.0;
+  CHECK_THROWS_WITH(sfvo::model::objective(scene.inputs, full, scene.T_next_cur, options, nullptr),
+                    Catch::Contains("flow_gain_weight"));
+  options.flow_gain_weight = -1.0;
+  CHECK_THROWS_WITH(options.validate(), Catch::Contains("loss.flow_gain_weight = -1 violates >= 0 and finite"));
+}
+
 TEST_CASE("the self-supervised loss takes the log-weight reference form from the network's log maps",
           "[model][objective]") {
   torch::manual_seed(3);
