@@ -33,8 +33,8 @@ struct EvaluationResult {
   ErrorStatistics rpe_translation_m;   ///< count 0 when fewer than two poses matched.
   ErrorStatistics rpe_rotation_deg;
   AxisErrors rpe_axes;                 ///< The same RPE by axis of the camera frame.
-  /// The estimate's frame-to-frame translation along the true one, as a share of its length (1
-  /// for sim3 alignment's scale-corrected estimate, on average, by construction).
+  /// The estimate's frame-to-frame translation along the true one, as a share of its length. With
+  /// sim3 alignment the estimate's scale is corrected first, so a uniform scale error does not show.
   TranslationScale rpe_translation_scale;
   std::optional<KittiOdometryErrors> kitti;  ///< nullopt when the path is shorter than every segment.
   std::vector<double> ate_errors_m;    ///< Per matched pose.
