@@ -56,12 +56,11 @@ double mean_of(const std::vector<double>& values) {
 
 double field_gain(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid,
                   const torch::Tensor& weight) {
-  const auto w = weight.to(torch::kFloat64) * valid.to(torch::kFloat64);
-  const auto p = prediction.to(torch::kFloat64), t = target.to(torch::kFloat64);
-  const double along = (w * (p * t).sum(1, /*keepdim=*/true)).sum().item<double>();
-  const double length = (w * (t * t).sum(1, /*keepdim=*/true)).sum().item<double>();
-  // A hundredth of a 1/8-grid pixel squared over the whole field: no motion to measure.
-  if (!(length > 1e-4)) return NAN;
+  const auto sums = loss::gain_sums(prediction.to(torch::kFloat64), target.to(torch::kFloat64),
+                                    weight.to(torch::kFloat64) * valid.to(torch::kFloat64));
+  // Over the whole field: the samples' sums pooled.
+  const double along = sums.along.sum().item<double>(), length = sums.length.sum().item<double>();
+  if (!(length > loss::kMinGainLength)) return NAN;
   return along / length;
 }
 

@@ -83,17 +83,15 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
   training::ValidationMetrics metrics;
   double ate = 0.0, rpe_t = 0.0, rpe_r = 0.0;
   int evaluated = 0;
-  // Per key: the sum over the sequences that measured it, and how many did (a gain is left out
-  // where it is undefined).
-  std::map<std::string, std::pair<double, int>> field_sums;
-  auto add_field_metric = [&](const std::string& sequence_name, const std::string& key, double value) {
+  // Per key: the sum over the sequences that measured it, and how many did (a gain or a step
+  // scale is left out where it is undefined), for the means logged after the sequences.
+  std::map<std::string, std::pair<double, int>> sums;
+  auto add_sequence_metric = [&](const std::string& sequence_name, const std::string& key, double value) {
     if (!std::isfinite(value)) return;
     metrics.emplace_back(sequence_name + "/" + key, value);
-    field_sums[key].first += value;
-    ++field_sums[key].second;
+    sums[key].first += value;
+    ++sums[key].second;
   };
-  double step_scale = 0.0;
-  int step_scales = 0;
   for (const auto& sequence : sequences_) {
     // A stop request cuts the validation short; the Trainer then logs none of it.
     if (training::stop_requested()) return metrics;
@@ -107,7 +105,7 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
         // The gain: a flow shrunk toward zero makes short steps even where its error is low.
         for (const auto& [kind, value] : {std::pair{"epe/", field.mean}, std::pair{"epe_zero/", field.zero_mean},
                                           std::pair{"gain/", field.gain}}) {
-          add_field_metric(sequence->name(), kind + field.field, value);
+          add_sequence_metric(sequence->name(), kind + field.field, value);
         }
       }
     }
@@ -142,9 +140,7 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
     metrics.emplace_back(sequence->name() + "/rpe_trans_m", result.rpe_translation_m.rmse);
     metrics.emplace_back(sequence->name() + "/rpe_rot_deg", result.rpe_rotation_deg.rmse);
     if (result.rpe_translation_scale.share.count > 0) {
-      metrics.emplace_back(sequence->name() + "/step_scale", result.rpe_translation_scale.share.median);
-      step_scale += result.rpe_translation_scale.share.median;
-      ++step_scales;
+      add_sequence_metric(sequence->name(), "step_scale", result.rpe_translation_scale.share.median);
     }
     ate += result.ate_m.rmse;
     rpe_t += result.rpe_translation_m.rmse;
@@ -156,8 +152,7 @@ training::ValidationMetrics OdometryValidator::validate(torch::nn::Module& modul
     metrics.emplace_back("rpe_trans_m", rpe_t / evaluated);
     metrics.emplace_back("rpe_rot_deg", rpe_r / evaluated);
   }
-  if (step_scales > 0) metrics.emplace_back("step_scale", step_scale / step_scales);
-  for (const auto& [key, sum] : field_sums) metrics.emplace_back(key, sum.first / sum.second);
+  for (const auto& [key, sum] : sums) metrics.emplace_back(key, sum.first / sum.second);
   return metrics;
 }
 

@@ -36,16 +36,20 @@ torch::Tensor end_point_error(const torch::Tensor& prediction, const torch::Tens
   return masked_mean(error, keep.to(prediction.scalar_type()));
 }
 
+GainSums gain_sums(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& weight) {
+  return {(weight * (prediction * target).sum(1, true)).flatten(1).sum(1),
+          (weight * target.pow(2).sum(1, true)).flatten(1).sum(1)};
+}
+
 torch::Tensor gain_shortfall(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid) {
   TORCH_CHECK(prediction.sizes() == target.sizes(), "gain_shortfall: expected prediction and target of one shape, got ",
               prediction.sizes(), " and ", target.sizes());
   const auto keep = ((valid > 0) & torch::isfinite(target).all(1, true)).to(prediction.scalar_type());
   const auto safe_target = torch::where(keep > 0, target, torch::zeros_like(target));
-  const auto along = (keep * (prediction * safe_target).sum(1, true)).flatten(1).sum(1);  // [B]
-  const auto length = (keep * safe_target.pow(2).sum(1, true)).flatten(1).sum(1);
-  const auto moving = length > 1e-4;
+  const auto sums = gain_sums(prediction, safe_target, keep);
+  const auto moving = sums.length > kMinGainLength;
   // A sample that does not move divides by 1 and is masked out: no 0/0 in the graph.
-  const auto gain = along / torch::where(moving, length, torch::ones_like(length));
+  const auto gain = sums.along / torch::where(moving, sums.length, torch::ones_like(sums.length));
   const auto weight = moving.to(prediction.scalar_type());
   return ((1.0 - gain).abs() * weight).sum() / weight.sum().clamp_min(1.0);
 }

@@ -23,11 +23,24 @@ ReducedField reduce_field(const torch::Tensor& field, const torch::Tensor& valid
 /// [B, 1, h, w]. Units: pixels of (h, w).
 torch::Tensor end_point_error(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid);
 
+/// Per sample of [B, C, h, w] fields: Σ w p·t and Σ w t·t over its cells ([B] each), with w
+/// [B, 1, h, w] (0 where a cell does not count). Their ratio is the share of the target the
+/// prediction carries along it, its gain: gain_shortfall's per sample, experiment::field_gain's
+/// over a whole field.
+struct GainSums {
+  torch::Tensor along, length;
+};
+GainSums gain_sums(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& weight);
+
+/// Under this Σ w t·t (a hundredth of a pixel, squared, at the field's grid) a target has no
+/// length to measure a gain against: nothing moves, or nothing has weight.
+constexpr double kMinGainLength = 1e-4;
+
 /// Mean over the samples of |1 − g_b|, where g_b = Σ p·t / Σ t·t over sample b's valid pixels is the
 /// share of the target the prediction carries along it (experiment::field_gain's, per sample).
 /// The end-point error does not see a field shrunk toward zero as such, and a shrunk flow gives
 /// short translations (session 37); this term does. Samples whose target has no length (under
-/// 1e-4 px² in all) are left out; 0, still differentiable, when every sample is. Another
+/// kMinGainLength) are left out; 0, still differentiable, when every sample is. Another
 /// extension beyond the paper. Shapes as end_point_error's.
 torch::Tensor gain_shortfall(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid);
 
