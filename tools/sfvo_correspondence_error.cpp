@@ -37,12 +37,12 @@ int main(int argc, char** argv) {
                 "shrinking toward zero)\n",
                 study.sequence.c_str(), study.pairs, static_cast<long>(study.width), static_cast<long>(study.height),
                 sfvo::experiment::kOutlierCells);
-    std::printf("%-9s %10s %10s  %12s %12s  %16s  %14s %14s  %9s %9s  %6s %14s\n", "field", "mean", "median",
+    std::printf("%-17s %10s %10s  %12s %12s  %16s  %14s %14s  %9s %9s  %6s %14s\n", "field", "mean", "median",
                 "zero mean", "zero median", "pairs below zero", "weighted mean", "weighted zero", "outliers", "zero's",
                 "gain", "weighted gain");
     nlohmann::json fields = nlohmann::json::object();
     for (const auto& f : study.fields) {
-      std::printf("%-9s %10.4f %10.4f  %12.4f %12.4f  %14.0f %%  %14.4f %14.4f  %7.1f %% %7.1f %%  %6.3f %14.3f\n",
+      std::printf("%-17s %10.4f %10.4f  %12.4f %12.4f  %14.0f %%  %14.4f %14.4f  %7.1f %% %7.1f %%  %6.3f %14.3f\n",
                   f.field.c_str(), f.mean, f.median, f.zero_mean, f.zero_median, 100.0 * f.beats_zero_share,
                   f.weighted_mean, f.weighted_zero_mean, 100.0 * f.outlier_share, 100.0 * f.zero_outlier_share, f.gain,
                   f.weighted_gain);

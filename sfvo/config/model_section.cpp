@@ -63,6 +63,7 @@ void read_section(JsonObject& in, model::ObjectiveOptions& out) {
                  {{"pose", model::Supervision::kPose}, {"self", model::Supervision::kSelf}});
   in.read("photometric_weight", out.photometric_weight);
   in.read("correspondence_supervision_weight", out.correspondence_supervision_weight);
+  in.read("correspondence_matching_weight", out.correspondence_matching_weight);
   in.read("flow_gain_weight", out.flow_gain_weight);
   in.read("translation_weight", out.terms.translation_weight);
   in.read("rotation_weight", out.terms.rotation_weight);
@@ -81,6 +82,7 @@ Json write_section(const model::ObjectiveOptions& o) {
   j["supervision"] = model::to_string(o.supervision);
   j["photometric_weight"] = o.photometric_weight;
   j["correspondence_supervision_weight"] = o.correspondence_supervision_weight;
+  j["correspondence_matching_weight"] = o.correspondence_matching_weight;
   j["flow_gain_weight"] = o.flow_gain_weight;
   j["translation_weight"] = o.terms.translation_weight;
   j["rotation_weight"] = o.terms.rotation_weight;

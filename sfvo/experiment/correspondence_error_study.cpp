@@ -69,9 +69,13 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
                                                     const torch::Device& device) {
   count = count == 0 ? pairs.size() : std::min(count, pairs.size());
   if (count == 0) throw InputError(sequence_name + ": expected at least one frame pair, got none");
-  const char* names[] = {"stereo_t", "flow_fwd", "flow_bwd"};
-  std::vector<double> errors[3], zero[3], weighted[3], weighted_zero[3], outliers[3], zero_outliers[3], gain[3],
-      weighted_gain[3];
+  // Each field after UniMatch's propagation (what the solver gets), then the global matching's
+  // output that the propagation averages.
+  constexpr int kFields = 6;
+  const char* names[kFields] = {"stereo_t",          "flow_fwd",          "flow_bwd",
+                                "stereo_t_matching", "flow_fwd_matching", "flow_bwd_matching"};
+  std::vector<double> errors[kFields], zero[kFields], weighted[kFields], weighted_zero[kFields], outliers[kFields],
+      zero_outliers[kFields], gain[kFields], weighted_gain[kFields];
   CorrespondenceErrorStudy study;
   study.sequence = sequence_name;
   study.pairs = count;
@@ -93,14 +97,17 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
     const torch::Tensor weights[3] = {decoupled ? maps.translation_forward : maps.rotation_forward,
                                       decoupled ? maps.translation_forward : maps.rotation_forward,
                                       decoupled ? maps.translation_backward : maps.rotation_backward};
-    const torch::Tensor* predictions[3] = {&out.disparity_t, &out.flow_forward, &out.flow_backward};
+    const torch::Tensor* predictions[kFields] = {&out.disparity_t,          &out.flow_forward,
+                                                 &out.flow_backward,        &out.disparity_t_matching,
+                                                 &out.flow_forward_matching, &out.flow_backward_matching};
     const torch::Tensor* fields[3][2] = {{&batch.disparity, &batch.disparity_valid},
                                          {&batch.flow_fw, &batch.flow_fw_valid},
                                          {&batch.flow_bw, &batch.flow_bw_valid}};
-    for (int f = 0; f < 3; ++f) {
+    for (int f = 0; f < kFields; ++f) {
+      const int g = f % 3;  // the target and weight of a matching field are its propagated field's
       errors[f].push_back(terms.term(std::string("epe/") + names[f]).item<double>());
-      zero[f].push_back(terms.term(std::string("epe_zero/") + names[f]).item<double>());
-      const auto cells = cell_errors(*predictions[f], *fields[f][0], *fields[f][1], weights[f]);
+      zero[f].push_back(terms.term(std::string("epe_zero/") + names[g]).item<double>());
+      const auto cells = cell_errors(*predictions[f], *fields[g][0], *fields[g][1], weights[g]);
       weighted[f].push_back(cells.weighted);
       weighted_zero[f].push_back(cells.weighted_zero);
       outliers[f].push_back(cells.outliers);
@@ -109,7 +116,7 @@ CorrespondenceErrorStudy study_correspondence_error(model::SfvoNetwork network, 
       weighted_gain[f].push_back(cells.weighted_gain);
     }
   }
-  for (int f = 0; f < 3; ++f) {
+  for (int f = 0; f < kFields; ++f) {
     const auto error = eval::compute_statistics(errors[f]), zero_error = eval::compute_statistics(zero[f]);
     FieldError e;
     e.field = names[f];

@@ -14,7 +14,8 @@ namespace sfvo::experiment {
 /// EuRoC-like sequences at a reduced size, the flow at 1/8 is a fraction of a pixel, and an error
 /// that looks small can be no better than predicting no motion at all.
 struct FieldError {
-  std::string field;                 ///< "stereo_t", "flow_fwd" or "flow_bwd"
+  /// "stereo_t", "flow_fwd" or "flow_bwd"; with "_matching", the same before UniMatch's propagation
+  std::string field;
   double mean = 0.0, median = 0.0;   ///< of the per-pair mean errors, pixels at 1/8
   double zero_mean = 0.0, zero_median = 0.0;
   double beats_zero_share = 0.0;     ///< pairs whose error is below their zero-field error
@@ -49,7 +50,7 @@ struct CorrespondenceErrorStudy {
   std::string sequence;
   size_t pairs = 0;
   int64_t height = 0, width = 0;  ///< the input size the network ran at
-  std::vector<FieldError> fields;  ///< stereo_t, flow_fwd, flow_bwd
+  std::vector<FieldError> fields;  ///< stereo_t, flow_fwd, flow_bwd, then the same three _matching
 };
 
 /// Runs `network` on the first `count` pairs of `pairs` (0: all) and measures its disparity and

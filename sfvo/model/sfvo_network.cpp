@@ -123,7 +123,7 @@ StereoMatch SfvoNetworkImpl::match_stereo(const torch::Tensor& left, const torch
   request.task = unimatch::Task::kStereo;
   const auto out = stereo_model()->forward(unimatch::normalize_imagenet(left), unimatch::normalize_imagenet(right), request);
   stage_done("stereo");
-  return {out.propagated, out.feature0};
+  return {out.propagated, out.feature0, out.matching};
 }
 
 torch::Tensor SfvoNetworkImpl::flow_features(const torch::Tensor& left) {
@@ -135,8 +135,9 @@ SfvoOutput SfvoNetworkImpl::forward(const SfvoInputs& in) {
   const int64_t b = in.left_t.size(0);
   // Stereo on both frames in one batch: [t; t+1].
   const auto both = match_stereo(torch::cat({in.left_t, in.left_t1}, 0), torch::cat({in.right_t, in.right_t1}, 0));
-  return forward_with_stereo(in, {both.disparity.narrow(0, 0, b), both.features.narrow(0, 0, b)},
-                             {both.disparity.narrow(0, b, b), both.features.narrow(0, b, b)});
+  return forward_with_stereo(
+      in, {both.disparity.narrow(0, 0, b), both.features.narrow(0, 0, b), both.matching.narrow(0, 0, b)},
+      {both.disparity.narrow(0, b, b), both.features.narrow(0, b, b), both.matching.narrow(0, b, b)});
 }
 
 SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const StereoMatch& stereo_t,
@@ -179,6 +180,10 @@ SfvoOutput SfvoNetworkImpl::forward_with_stereo(const SfvoInputs& in, const Ster
     out.disparity_t1 = fp32(stereo_t1.disparity);  // [B, 1, h, w]
     out.flow_forward = fp32(flow_out.propagated.narrow(0, 0, b));    // [B, 2, h, w]
     out.flow_backward = fp32(flow_out.propagated.narrow(0, b, b));   // [B, 2, h, w]
+    out.flow_forward_matching = fp32(flow_out.matching.narrow(0, 0, b));
+    out.flow_backward_matching = fp32(flow_out.matching.narrow(0, b, b));
+    if (stereo_t.matching.defined()) out.disparity_t_matching = fp32(stereo_t.matching);
+    if (stereo_t1.matching.defined()) out.disparity_t1_matching = fp32(stereo_t1.matching);
     out.intrinsics = eighth_intrinsics(intrinsics, options_.flow.upsample_factor);
     out.correspondences = dense_correspondences(out.disparity_t, out.disparity_t1, out.flow_forward, out.flow_backward,
                                                 out.intrinsics, baseline, options_.min_disparity);

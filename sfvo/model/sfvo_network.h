@@ -66,6 +66,7 @@ struct SfvoInputs {
 struct StereoMatch {
   torch::Tensor disparity;
   torch::Tensor features;
+  torch::Tensor matching;  ///< the disparity before propagation (optional: SfvoOutput's *_matching)
 };
 
 /// Everything one forward pass computes, at the 1/8 resolution (h, w) = (H/8, W/8).
@@ -73,6 +74,10 @@ struct SfvoOutput {
   torch::Tensor disparity_t, disparity_t1;  ///< [B, 1, h, w], 1/8 pixels (left view)
   torch::Tensor flow_forward;               ///< [B, 2, h, w], 1/8 pixels, left t -> left t+1
   torch::Tensor flow_backward;              ///< [B, 2, h, w], left t+1 -> left t
+  /// The same four fields before UniMatch's self-attention propagation: its global-matching
+  /// output, which the propagation only averages (and whose gradient it cuts, as upstream does),
+  /// so that only a loss on these trains the matching itself.
+  torch::Tensor disparity_t_matching, disparity_t1_matching, flow_forward_matching, flow_backward_matching;
   torch::Tensor intrinsics;                 ///< [B, 4] at 1/8
   DenseCorrespondences correspondences;     ///< [B, h*w, ...] both directions (dense_correspondences.h)
   ConfidenceMaps confidence;                ///< [B, 1, h, w] each

@@ -35,6 +35,9 @@ void ObjectiveOptions::validate() const {
   rule(correspondence_supervision_weight >= 0 && std::isfinite(correspondence_supervision_weight),
        "loss.correspondence_supervision_weight = " + number_text(correspondence_supervision_weight) +
            " violates >= 0 and finite");
+  rule(correspondence_matching_weight >= 0 && std::isfinite(correspondence_matching_weight),
+       "loss.correspondence_matching_weight = " + number_text(correspondence_matching_weight) +
+           " violates >= 0 and finite");
   rule(flow_gain_weight >= 0 && std::isfinite(flow_gain_weight),
        "loss.flow_gain_weight = " + number_text(flow_gain_weight) + " violates >= 0 and finite");
   for (const auto& [key, value] : {std::pair{"translation_weight", terms.translation_weight},
@@ -227,10 +230,12 @@ int64_t target_factor(const SfvoOutput& output, const DenseTargets& targets, con
 
 }  // namespace
 
-loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight) {
+loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight,
+                                                double matching_weight) {
   const int64_t factor = target_factor(output, targets, "correspondence_supervision_loss");
   loss::LossTerms terms;
-  auto term = [&](const char* name, const torch::Tensor& prediction, const torch::Tensor& field, const torch::Tensor& valid) {
+  auto term = [&](const char* name, const torch::Tensor& prediction, const torch::Tensor& matching,
+                  const torch::Tensor& field, const torch::Tensor& valid) {
     const auto target = loss::reduce_field(field.to(prediction.scalar_type()), valid, factor);
     terms.add(std::string("epe/") + name, weight * loss::end_point_error(prediction, target.values, target.valid));
     // The error a zero field would score (the mean length of the target): whether a small error
@@ -238,10 +243,19 @@ loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const 
     // 1/8 is a fraction of a pixel.
     terms.record(std::string("epe_zero/") + name,
                  loss::end_point_error(torch::zeros_like(target.values), target.values, target.valid).detach());
+    if (!matching.defined()) return;
+    const auto matching_error = loss::end_point_error(matching, target.values, target.valid);
+    const auto key = std::string("epe/") + name + "_matching";
+    if (matching_weight > 0) {
+      terms.add(key, weight * matching_weight * matching_error);
+    } else {
+      terms.record(key, matching_error.detach());
+    }
   };
-  term("stereo_t", output.disparity_t, targets.disparity, targets.disparity_valid);
-  term("flow_fwd", output.flow_forward, targets.flow_forward, targets.flow_forward_valid);
-  term("flow_bwd", output.flow_backward, targets.flow_backward, targets.flow_backward_valid);
+  term("stereo_t", output.disparity_t, output.disparity_t_matching, targets.disparity, targets.disparity_valid);
+  term("flow_fwd", output.flow_forward, output.flow_forward_matching, targets.flow_forward, targets.flow_forward_valid);
+  term("flow_bwd", output.flow_backward, output.flow_backward_matching, targets.flow_backward,
+       targets.flow_backward_valid);
   return terms;
 }
 
@@ -274,7 +288,8 @@ loss::LossTerms objective(const SfvoInputs& inputs, const SfvoOutput& output, co
     }
   }
   if (options.correspondence_supervision_weight > 0) {
-    terms.add_all("", correspondence_supervision_loss(output, *targets, options.correspondence_supervision_weight));
+    terms.add_all("", correspondence_supervision_loss(output, *targets, options.correspondence_supervision_weight,
+                                                      options.correspondence_matching_weight));
   }
   if (options.flow_gain_weight > 0) terms.add_all("", flow_gain_loss(output, *targets, options.flow_gain_weight));
   return terms;

@@ -29,6 +29,12 @@ struct ObjectiveOptions {
   /// end-point errors at 1/8 of the disparity at t and both flows. An extension beyond the paper
   /// for training UniMatch from random weights; 0 (the default) leaves them out.
   double correspondence_supervision_weight = 0.0;
+  /// The global-matching outputs' weight in those terms, relative to the propagated outputs' 1:
+  /// UniMatch trains both of its predictions (γ = 0.9 for the first of two), and the propagation
+  /// takes the matching output detached, so without this term no loss reaches the matching and
+  /// the propagation can only average an untrained correlation. 0 leaves the terms out (every
+  /// run before session 38 trained so).
+  double correspondence_matching_weight = 0.9;
   /// λ_gain of the flows' gain shortfall against the same dense ground truth (loss::gain_shortfall
   /// at 1/8, both directions): pushes a flow shrunk toward zero out to the true length. An
   /// extension beyond the paper; 0 (the default) leaves it out.
@@ -74,8 +80,11 @@ struct DenseTargets {
 /// λ_epe · (EPE(disparity_t) + EPE(flow_fwd) + EPE(flow_bwd)) at the network's 1/8 grid, terms
 /// "epe/stereo_t", "epe/flow_fwd", "epe/flow_bwd" (loss::reduce_field brings the targets to 1/8),
 /// and, recorded beside them but not in total, "epe_zero/<same>": the unweighted error of a zero
-/// field, i.e. the targets' mean length.
-loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight);
+/// field, i.e. the targets' mean length. The global-matching outputs (SfvoOutput::*_matching)
+/// give "epe/<same>_matching", weighted λ_epe · matching_weight, or recorded only when
+/// matching_weight is 0; a field whose matching output is absent is left out.
+loss::LossTerms correspondence_supervision_loss(const SfvoOutput& output, const DenseTargets& targets, double weight,
+                                                double matching_weight = 0.0);
 
 /// λ_gain · (shortfall(flow_fwd) + shortfall(flow_bwd)) at the network's 1/8 grid
 /// (loss::gain_shortfall against the reduced targets), terms "gain_shortfall/flow_fwd" and
