@@ -42,10 +42,17 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   CHECK(study.pairs == 5);
   CHECK(study.width == opened.width);
   CHECK(study.height == opened.height);
-  REQUIRE(study.fields.size() == 3);
+  REQUIRE(study.fields.size() == 6);
   CHECK(study.fields[0].field == "stereo_t");
   CHECK(study.fields[1].field == "flow_fwd");
   CHECK(study.fields[2].field == "flow_bwd");
+  CHECK(study.fields[3].field == "stereo_t_matching");
+  CHECK(study.fields[4].field == "flow_fwd_matching");
+  CHECK(study.fields[5].field == "flow_bwd_matching");
+  for (int f = 3; f < 6; ++f) {
+    CAPTURE(study.fields[f].field);
+    CHECK(study.fields[f].zero_mean == study.fields[f - 3].zero_mean);  // against the same ground truth
+  }
   for (const auto& f : study.fields) {
     CAPTURE(f.field, f.mean, f.median, f.zero_mean, f.zero_median, f.beats_zero_share, f.weighted_mean,
             f.weighted_zero_mean);
@@ -90,11 +97,19 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   CHECK(study.fields[0].weighted_gain == Approx(0.54).margin(0.05));
   CHECK(study.fields[1].gain < 0.3);
   CHECK(study.fields[2].gain < 0.3);
-  for (const auto& f : study.fields) {
-    CAPTURE(f.field, f.gain, f.weighted_gain);
-    CHECK(f.gain > 0.0);
-    CHECK(std::isfinite(f.weighted_gain));
+  for (int f = 0; f < 3; ++f) {
+    CAPTURE(study.fields[f].field, study.fields[f].gain, study.fields[f].weighted_gain);
+    CHECK(study.fields[f].gain > 0.0);
+    CHECK(std::isfinite(study.fields[f].weighted_gain));
   }
+  // The shipped model trained no loss on its global matching (the propagation takes it detached):
+  // its matching outputs are further off than what the propagation makes of them, and the forward
+  // flow's points against the motion (gain -0.27, measured).
+  for (int f = 0; f < 3; ++f) {
+    CAPTURE(study.fields[f].field, study.fields[f].mean, study.fields[f + 3].mean);
+    CHECK(study.fields[f + 3].mean > study.fields[f].mean);
+  }
+  CHECK(study.fields[4].gain < 0.0);
   REQUIRE(study.fields[2].pair_errors.size() == study.pairs);
   CHECK(study.fields[2].pair_errors[0] == Approx(one.fields[2].mean).epsilon(1e-6));
 

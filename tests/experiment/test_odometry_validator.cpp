@@ -104,7 +104,7 @@ TEST_CASE("on sfvo_synth data the validator also reports the correspondence erro
   // The same figures as sfvo_correspondence_error over the pairs the odometry runs (3 of 4 frames).
   const sfvo::dataset::StereoPairDataset pairs(sequences, samples);
   const auto study = sfvo::experiment::study_correspondence_error(network, pairs, 3, "kitti/00");
-  REQUIRE(study.fields.size() == 3);
+  REQUIRE(study.fields.size() == 6);  // the three fields, and each before the propagation
   for (const auto& field : study.fields) {
     CAPTURE(field.field);
     CHECK(value_of(metrics, "kitti/00/epe/" + field.field) == Approx(field.mean).epsilon(1e-6));

@@ -144,6 +144,69 @@ TEST_CASE("correspondence supervision adds lambda times the end-point errors at 
                     Catch::Contains("correspondence_supervision_weight"));
 }
 
+TEST_CASE("correspondence supervision trains the global-matching outputs too, weighted relative to the propagated ones",
+          "[model][objective]") {
+  sfvo::model::SfvoOutput out;
+  out.disparity_t = torch::full({1, 1, 2, 4}, 1.5f);
+  out.flow_forward = torch::zeros({1, 2, 2, 4});
+  out.flow_forward.select(1, 0).fill_(2.0f);  // exact
+  out.flow_backward = torch::zeros({1, 2, 2, 4});
+  out.disparity_t_matching = torch::full({1, 1, 2, 4}, 1.0f);  // 0.5 px short
+  out.flow_forward_matching = torch::zeros({1, 2, 2, 4});      // 2 px short
+  // No backward matching output: that field is left out.
+  sfvo::model::DenseTargets targets;
+  targets.disparity = torch::full({1, 1, 16, 32}, 12.0f);
+  targets.disparity_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  targets.flow_forward = torch::zeros({1, 2, 16, 32});
+  targets.flow_forward.select(1, 0).fill_(16.0f);
+  targets.flow_forward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  targets.flow_backward = torch::zeros({1, 2, 16, 32});
+  targets.flow_backward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  const auto terms = sfvo::model::correspondence_supervision_loss(out, targets, 2.0, 0.9);
+  CHECK(terms.term("epe/stereo_t_matching").item<double>() == Approx(2.0 * 0.9 * 0.5));
+  CHECK(terms.term("epe/flow_fwd_matching").item<double>() == Approx(2.0 * 0.9 * 2.0));
+  CHECK_THROWS(terms.term("epe/flow_bwd_matching"));
+  CHECK(terms.total.item<double>() == Approx(0.9 + 3.6).margin(1e-5));
+  // Weight 0: measured beside the others, outside the total and without a gradient.
+  const auto recorded = sfvo::model::correspondence_supervision_loss(out, targets, 2.0, 0.0);
+  CHECK(recorded.term("epe/flow_fwd_matching").item<double>() == Approx(2.0));
+  CHECK(recorded.total.item<double>() == Approx(0.0).margin(1e-5));
+
+  // Through a network: the propagation takes the matching output detached, so the propagated
+  // flow's error alone leaves the matching without a gradient; the matching term gives it one.
+  auto scene = sfvo::test::plane_scene(64, 128, 8.0, 0.5, 4);
+  sfvo::model::SfvoNetwork net(sfvo::test::tiny_network_options(), sfvo::PnpOptions{});
+  auto full = net->forward(scene.inputs);
+  REQUIRE(full.flow_forward_matching.defined());
+  REQUIRE(full.disparity_t_matching.defined());
+  CHECK(full.flow_forward_matching.sizes() == full.flow_forward.sizes());
+  CHECK(full.disparity_t1_matching.sizes() == full.disparity_t1.sizes());
+  sfvo::model::DenseTargets dense;
+  const auto H = scene.inputs.left_t.size(2), W = scene.inputs.left_t.size(3);
+  dense.disparity = torch::full({1, 1, H, W}, 8.0f);
+  dense.disparity_valid = torch::ones({1, 1, H, W}, torch::kBool);
+  dense.flow_forward = torch::full({1, 2, H, W}, 4.0f);
+  dense.flow_forward_valid = torch::ones({1, 1, H, W}, torch::kBool);
+  dense.flow_backward = torch::full({1, 2, H, W}, -4.0f);
+  dense.flow_backward_valid = torch::ones({1, 1, H, W}, torch::kBool);
+  auto matching_grad = [&](double matching_weight) {
+    net->zero_grad();
+    auto pass = net->forward(scene.inputs);
+    pass.flow_forward_matching.retain_grad();
+    sfvo::model::correspondence_supervision_loss(pass, dense, 1.0, matching_weight).total.backward();
+    return pass.flow_forward_matching.grad();
+  };
+  CHECK_FALSE(matching_grad(0.0).defined());
+  const auto trained = matching_grad(0.9);
+  REQUIRE(trained.defined());
+  CHECK(trained.abs().sum().item<double>() > 0.0);
+
+  sfvo::model::ObjectiveOptions options;
+  CHECK(options.correspondence_matching_weight == 0.9);
+  options.correspondence_matching_weight = std::nan("");
+  CHECK_THROWS_WITH(options.validate(), Catch::Contains("loss.correspondence_matching_weight = nan violates >= 0 and finite"));
+}
+
 TEST_CASE("the flow gain term adds lambda times each flow's gain shortfall at 1/8", "[model][objective]") {
   sfvo::model::SfvoOutput out;
   out.disparity_t = torch::full({1, 1, 2, 4}, 1.5f);
