@@ -11,6 +11,11 @@ The gain columns are each flow's gain, plain and (in brackets) weighted by the h
 weights: how much of the true field the flow carries along it (1: none of it shrunk toward zero).
 A shrunk flow gives too short a translation even where its end-point error is low. Files written
 before sfvo_correspondence_error measured gains (or a gain with no motion or weight: null) show n/a.
+
+The last column is the forward flow of UniMatch's global matching, before its propagation: the mean
+error with its zero field's, and its plain gain. Nothing trained the matching before
+loss.correspondence_matching_weight (session 38), and the propagation only averages it. Files
+written before the study measured it show n/a.
 """
 import json
 import math
@@ -52,6 +57,18 @@ def gain_cell(field, path, name):
     return f"{values[0]} ({values[1]})"
 
 
+def matching_cell(fields, path):
+    field = fields.get("flow_fwd_matching")
+    if field is None:
+        return "n/a"
+    mean, zero = field.get("mean"), field.get("zero_mean")
+    for key, value in (("mean", mean), ("zero_mean", zero)):
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise SystemExit(f"correspondence_table.py: {path}: fields.flow_fwd_matching.{key}: expected a finite number")
+    gain = gain_cell(field, path, "flow_fwd_matching").split(" ")[0]
+    return f"{mean:.3f} ({zero:.3f}), gain {gain}"
+
+
 def cell(field, key, zero_key, percent=False):
     if percent:
         return f"{100 * field[key]:.1f} % ({100 * field[zero_key]:.1f} %)"
@@ -79,10 +96,11 @@ def main(argv):
                      f"{100 * f['flow_fwd']['beats_zero_share']:.0f} %",
                      cell(f["flow_fwd"], "outlier_share", "zero_outlier_share", percent=True),
                      cell(f["flow_bwd"], "outlier_share", "zero_outlier_share", percent=True),
-                     gain_cell(f["flow_fwd"], path, "flow_fwd"), gain_cell(f["flow_bwd"], path, "flow_bwd")])
+                     gain_cell(f["flow_fwd"], path, "flow_fwd"), gain_cell(f["flow_bwd"], path, "flow_bwd"),
+                     matching_cell(f, path)])
     header = ["model", "sequence", "pairs", "stereo_t mean", "flow_fwd mean", "flow_fwd median", "flow_bwd mean",
               "flow_bwd median", "flow_fwd pairs below zero", "flow_fwd outliers", "flow_bwd outliers",
-              "flow_fwd gain (weighted)", "flow_bwd gain (weighted)"]
+              "flow_fwd gain (weighted)", "flow_bwd gain (weighted)", "flow_fwd before propagation"]
     print("| " + " | ".join(header) + " |")
     print("|" + " --- |" * len(header))
     for cells in rows:
