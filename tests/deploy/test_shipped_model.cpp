@@ -58,19 +58,20 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   const auto target = sfvo::loss::reduce_field(batch.disparity, batch.disparity_valid, 8);
   const double epe = sfvo::loss::end_point_error(disparity, target.values, target.valid).item<double>();
   CAPTURE(path, epe);
-  // Measured on this pair: 0.14 (the model shipped in session 30), 0.22 (session 5's), 0.94
-  // (session 3's), 5.08 (the untrained network of its config, exported the same way).
-  CHECK(epe < 0.5);
+  // Measured on this pair: 0.070 (the model shipped in session 38), 0.14 (session 30's), 0.22
+  // (session 5's), 0.94 (session 3's), 5.08 (the untrained network of its config, exported the
+  // same way).
+  CHECK(epe < 0.25);
   // The pose, against standing still (the warm start it was given): the pair moves about 0.8 m.
   const auto t = out[1].toTensor().to(torch::kFloat64).view({3});
   const auto t_true = batch.T_next_cur[0].slice(0, 0, 3).select(1, 3);
   const double error_m = (t - t_true).norm().item<double>();
   const double motion_m = t_true.norm().item<double>();
   CAPTURE(t, t_true, error_m, motion_m);
-  // Measured: 0.280 m off a 0.775 m motion (session 5's model: 0.278 m; held-out medians are
-  // 0.16-0.31 m); a broken pose path that returns its warm start is off by the whole motion.
+  // Measured: 0.035 m off a 0.775 m motion (session 30's model: 0.280 m, session 5's 0.278 m);
+  // a broken pose path that returns its warm start is off by the whole motion.
   CHECK(motion_m > 0.5);
-  CHECK(error_m < 0.5 * motion_m);
+  CHECK(error_m < 0.2 * motion_m);
 }
 
 TEST_CASE("the shipped model computes what its network computes, and exports again to the same", "[deploy][shipped]") {

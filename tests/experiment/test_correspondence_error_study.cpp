@@ -57,19 +57,25 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
     CAPTURE(f.field, f.mean, f.median, f.zero_mean, f.zero_median, f.beats_zero_share, f.weighted_mean,
             f.weighted_zero_mean);
     CHECK(std::isfinite(f.mean));
-    CHECK(std::isfinite(f.weighted_mean));
-    CHECK(f.weighted_zero_mean > 0.0);
     CHECK(f.beats_zero_share >= 0.0);
     CHECK(f.beats_zero_share <= 1.0);
+    // The shipped model's backward translation weights are all about 0 (they collapsed in its
+    // training, docs/results.md, session 38): a weighted mean of the backward fields does not
+    // exist, and none is made up.
+    const bool backward = f.field.rfind("flow_bwd", 0) == 0;
+    CHECK(std::isfinite(f.weighted_mean) != backward);
+    CHECK((f.weighted_zero_mean > 0.0) != backward);
   }
-  // Measured: 0.55 px at 1/8 against 1.26 for zero disparity, on every pair. (On this 160x96
-  // sequence, upsampled to the trained 640x192, the flow is no better than zero: 0.72 against 0.67.)
+  // Measured (the model shipped since session 38): 0.45 px at 1/8 against 1.26 for zero disparity,
+  // on every pair; on this 160x96 sequence, upsampled to the trained 320x96, both flows beat zero
+  // (0.33 against 0.67 forward, 0.28 against 0.75 backward; the model before it: 0.72 against 0.67).
   CHECK(study.fields[0].mean < 0.6 * study.fields[0].zero_mean);
   CHECK(study.fields[0].beats_zero_share == 1.0);
+  CHECK(study.fields[1].mean < 0.6 * study.fields[1].zero_mean);
+  CHECK(study.fields[2].mean < 0.5 * study.fields[2].zero_mean);
   // Weighted by the head's translation weights, which favour near points (large disparity, large
-  // flow): 2.67 px of disparity against 1.26 unweighted, and there the forward flow does beat zero
-  // (0.81 against 0.96).
-  CHECK(study.fields[0].weighted_zero_mean > 1.5 * study.fields[0].zero_mean);
+  // flow): 1.86 px of disparity against 1.26 unweighted.
+  CHECK(study.fields[0].weighted_zero_mean > 1.3 * study.fields[0].zero_mean);
   CHECK(study.fields[1].weighted_zero_mean > study.fields[1].zero_mean);
   CHECK(study.fields[1].weighted_mean < study.fields[1].weighted_zero_mean);
 
@@ -90,26 +96,24 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   REQUIRE(one.fields[1].pair_errors.size() == 1);
   CHECK(one.fields[1].pair_errors[0] == one.fields[1].mean);
   CHECK(one.fields[1].pair_zero_errors[0] == one.fields[1].zero_mean);
-  // Gains, measured: the disparity carries 0.54 of the true one (its error, 0.55 px, is mostly
-  // that shrinking: 0.46 of the 1.26 px the true disparity measures), both flows 0.12-0.15 (no
-  // better than zero, above). A field taken for another, or a gain of the error, would miss these.
-  CHECK(study.fields[0].gain == Approx(0.54).margin(0.05));
-  CHECK(study.fields[0].weighted_gain == Approx(0.54).margin(0.05));
-  CHECK(study.fields[1].gain < 0.3);
-  CHECK(study.fields[2].gain < 0.3);
-  for (int f = 0; f < 3; ++f) {
-    CAPTURE(study.fields[f].field, study.fields[f].gain, study.fields[f].weighted_gain);
-    CHECK(study.fields[f].gain > 0.0);
-    CHECK(std::isfinite(study.fields[f].weighted_gain));
-  }
-  // The shipped model trained no loss on its global matching (the propagation takes it detached):
-  // its matching outputs are further off than what the propagation makes of them, and the forward
-  // flow's points against the motion (gain -0.27, measured).
+  // Gains, measured: the disparity carries 0.66 of the true one (its error, 0.45 px, is mostly
+  // that shrinking: 0.43 of the 1.26 px the true disparity measures), the flows 0.56 forward and
+  // 0.74 backward. A field taken for another, or a gain of the error, would miss these.
+  CHECK(study.fields[0].gain == Approx(0.66).margin(0.05));
+  CHECK(study.fields[0].weighted_gain == Approx(0.61).margin(0.05));
+  CHECK(study.fields[1].gain == Approx(0.56).margin(0.05));
+  CHECK(study.fields[2].gain == Approx(0.74).margin(0.05));
+  CHECK(std::isfinite(study.fields[1].weighted_gain));
+  CHECK(std::isnan(study.fields[2].weighted_gain));  // no backward translation weight, above
+  // The global matching before the propagation: trained since session 38 (the model before it
+  // scored 2.5 px there on kitti_static, four times a zero field), it beats zero here too, and the
+  // propagation improves on it in each field.
   for (int f = 0; f < 3; ++f) {
     CAPTURE(study.fields[f].field, study.fields[f].mean, study.fields[f + 3].mean);
     CHECK(study.fields[f + 3].mean > study.fields[f].mean);
+    CHECK(study.fields[f + 3].mean < 0.6 * study.fields[f + 3].zero_mean);
   }
-  CHECK(study.fields[4].gain < 0.0);
+  CHECK(study.fields[4].gain == Approx(0.61).margin(0.05));
   REQUIRE(study.fields[2].pair_errors.size() == study.pairs);
   CHECK(study.fields[2].pair_errors[0] == Approx(one.fields[2].mean).epsilon(1e-6));
 
