@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <utility>
 
 #include "sfvo/geometry/dense_correspondences.h"
 #include "sfvo/loss/confidence_loss.h"
@@ -25,6 +26,24 @@ torch::Tensor zoom_flow(double z0, double forward) {
 }
 
 torch::Tensor disparity_of(double z) { return torch::full({1, 1, kH, kW}, kFx * kBaseline / z, torch::kFloat64); }
+
+// Dense targets of one value everywhere at a 16x32 input (2x4 at 1/8), all valid: disparity and
+// the two flows (x, y) in input pixels.
+sfvo::model::DenseTargets uniform_targets(float disparity, std::pair<float, float> forward, std::pair<float, float> backward,
+                                          int64_t height = 16, int64_t width = 32) {
+  auto flow = [&](std::pair<float, float> xy) {
+    return torch::stack({torch::full({height, width}, xy.first), torch::full({height, width}, xy.second)}, 0).unsqueeze(0);
+  };
+  const auto all = torch::ones({1, 1, height, width}, torch::kBool);
+  sfvo::model::DenseTargets targets;
+  targets.disparity = torch::full({1, 1, height, width}, disparity);
+  targets.disparity_valid = all;
+  targets.flow_forward = flow(forward);
+  targets.flow_forward_valid = all;
+  targets.flow_backward = flow(backward);
+  targets.flow_backward_valid = all;
+  return targets;
+}
 
 }  // namespace
 
@@ -114,15 +133,8 @@ TEST_CASE("correspondence supervision adds lambda times the end-point errors at 
   out.flow_forward = torch::zeros({1, 2, 2, 4});
   out.flow_forward.select(1, 0).fill_(1.0f);
   out.flow_backward = torch::zeros({1, 2, 2, 4});
-  sfvo::model::DenseTargets targets;
-  targets.disparity = torch::full({1, 1, 16, 32}, 12.0f);   // 1.5 px at 1/8: no error
-  targets.disparity_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
-  targets.flow_forward = torch::zeros({1, 2, 16, 32});
-  targets.flow_forward.select(1, 0).fill_(16.0f);          // 2 px at 1/8: error 1
-  targets.flow_forward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
-  targets.flow_backward = torch::zeros({1, 2, 16, 32});
-  targets.flow_backward.select(1, 1).fill_(-24.0f);        // (0, -3) at 1/8: error 3
-  targets.flow_backward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  // At 1/8: disparity 1.5 px (no error), forward flow (2, 0) (error 1), backward (0, -3) (error 3).
+  const auto targets = uniform_targets(12.0f, {16.0f, 0.0f}, {0.0f, -24.0f});
   const auto terms = sfvo::model::correspondence_supervision_loss(out, targets, 0.5);
   CHECK(terms.term("epe/stereo_t").item<double>() == Approx(0.0).margin(1e-5));
   CHECK(terms.term("epe/flow_fwd").item<double>() == Approx(0.5));
@@ -154,14 +166,7 @@ TEST_CASE("correspondence supervision trains the global-matching outputs too, we
   out.disparity_t_matching = torch::full({1, 1, 2, 4}, 1.0f);  // 0.5 px short
   out.flow_forward_matching = torch::zeros({1, 2, 2, 4});      // 2 px short
   // No backward matching output: that field is left out.
-  sfvo::model::DenseTargets targets;
-  targets.disparity = torch::full({1, 1, 16, 32}, 12.0f);
-  targets.disparity_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
-  targets.flow_forward = torch::zeros({1, 2, 16, 32});
-  targets.flow_forward.select(1, 0).fill_(16.0f);
-  targets.flow_forward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
-  targets.flow_backward = torch::zeros({1, 2, 16, 32});
-  targets.flow_backward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  const auto targets = uniform_targets(12.0f, {16.0f, 0.0f}, {0.0f, 0.0f});
   const auto terms = sfvo::model::correspondence_supervision_loss(out, targets, 2.0, 0.9);
   CHECK(terms.term("epe/stereo_t_matching").item<double>() == Approx(2.0 * 0.9 * 0.5));
   CHECK(terms.term("epe/flow_fwd_matching").item<double>() == Approx(2.0 * 0.9 * 2.0));
@@ -181,14 +186,8 @@ TEST_CASE("correspondence supervision trains the global-matching outputs too, we
   REQUIRE(full.disparity_t_matching.defined());
   CHECK(full.flow_forward_matching.sizes() == full.flow_forward.sizes());
   CHECK(full.disparity_t1_matching.sizes() == full.disparity_t1.sizes());
-  sfvo::model::DenseTargets dense;
-  const auto H = scene.inputs.left_t.size(2), W = scene.inputs.left_t.size(3);
-  dense.disparity = torch::full({1, 1, H, W}, 8.0f);
-  dense.disparity_valid = torch::ones({1, 1, H, W}, torch::kBool);
-  dense.flow_forward = torch::full({1, 2, H, W}, 4.0f);
-  dense.flow_forward_valid = torch::ones({1, 1, H, W}, torch::kBool);
-  dense.flow_backward = torch::full({1, 2, H, W}, -4.0f);
-  dense.flow_backward_valid = torch::ones({1, 1, H, W}, torch::kBool);
+  const auto dense = uniform_targets(8.0f, {4.0f, 4.0f}, {-4.0f, -4.0f}, scene.inputs.left_t.size(2),
+                                     scene.inputs.left_t.size(3));
   auto matching_grad = [&](double matching_weight) {
     net->zero_grad();
     auto pass = net->forward(scene.inputs);
@@ -215,15 +214,7 @@ TEST_CASE("the flow gain term adds lambda times each flow's gain shortfall at 1/
   out.flow_backward = torch::zeros({1, 2, 2, 4});
   out.flow_backward.select(1, 1).fill_(-3.0f);  // exact
   out.flow_backward.select(1, 0).fill_(2.0f);   // across the motion: the gain does not see it
-  sfvo::model::DenseTargets targets;
-  targets.disparity = torch::full({1, 1, 16, 32}, 12.0f);
-  targets.disparity_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
-  targets.flow_forward = torch::zeros({1, 2, 16, 32});
-  targets.flow_forward.select(1, 0).fill_(16.0f);
-  targets.flow_forward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
-  targets.flow_backward = torch::zeros({1, 2, 16, 32});
-  targets.flow_backward.select(1, 1).fill_(-24.0f);
-  targets.flow_backward_valid = torch::ones({1, 1, 16, 32}, torch::kBool);
+  const auto targets = uniform_targets(12.0f, {16.0f, 0.0f}, {0.0f, -24.0f});
   const auto terms = sfvo::model::flow_gain_loss(out, targets, 4.0);
   CHECK(terms.term("gain_shortfall/flow_fwd").item<double>() == Approx(2.0).epsilon(1e-6));
   CHECK(terms.term("gain_shortfall/flow_bwd").item<double>() == Approx(0.0).margin(1e-6));
