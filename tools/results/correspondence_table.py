@@ -38,35 +38,37 @@ def read_errors(label, path):
     for name in FIELDS:
         for key in ("mean", "zero_mean", "median", "zero_median", "outlier_share", "zero_outlier_share",
                     "beats_zero_share"):
-            value = fields.get(name, {}).get(key)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise SystemExit(f"correspondence_table.py: {path}: fields.{name}.{key}: expected a finite number")
+            finite(fields.get(name, {}), path, name, key)
     return errors
 
 
+def finite(field, path, name, key):
+    value = field.get(key)
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise SystemExit(f"correspondence_table.py: {path}: fields.{name}.{key}: expected a finite number")
+    return value
+
+
+def gain_text(field, path, name, key):
+    value = field.get(key)
+    if value is None:
+        return "n/a"
+    if isinstance(value, (int, float)) and math.isfinite(value):
+        return f"{value:.2f}"
+    raise SystemExit(f"correspondence_table.py: {path}: fields.{name}.{key}: expected a finite number or null")
+
+
 def gain_cell(field, path, name):
-    values = []
-    for key in ("gain", "weighted_gain"):
-        value = field.get(key)
-        if value is None:
-            values.append("n/a")
-        elif isinstance(value, (int, float)) and math.isfinite(value):
-            values.append(f"{value:.2f}")
-        else:
-            raise SystemExit(f"correspondence_table.py: {path}: fields.{name}.{key}: expected a finite number or null")
-    return f"{values[0]} ({values[1]})"
+    return f"{gain_text(field, path, name, 'gain')} ({gain_text(field, path, name, 'weighted_gain')})"
 
 
 def matching_cell(fields, path):
-    field = fields.get("flow_fwd_matching")
+    name = "flow_fwd_matching"
+    field = fields.get(name)
     if field is None:
         return "n/a"
-    mean, zero = field.get("mean"), field.get("zero_mean")
-    for key, value in (("mean", mean), ("zero_mean", zero)):
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise SystemExit(f"correspondence_table.py: {path}: fields.flow_fwd_matching.{key}: expected a finite number")
-    gain = gain_cell(field, path, "flow_fwd_matching").split(" ")[0]
-    return f"{mean:.3f} ({zero:.3f}), gain {gain}"
+    mean, zero = finite(field, path, name, "mean"), finite(field, path, name, "zero_mean")
+    return f"{mean:.3f} ({zero:.3f}), gain {gain_text(field, path, name, 'gain')}"
 
 
 def cell(field, key, zero_key, percent=False):
