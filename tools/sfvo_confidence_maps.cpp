@@ -6,7 +6,9 @@
 // moves where its ground-truth flow departs by more than a pixel from the flow that the
 // ground-truth depth and camera motion give). Prints the figures, writes them as JSON and draws
 // one frame: the image, the ground-truth depth and the two forward maps with the moving objects
-// outlined. The study itself is sfvo::experiment::study_confidence.
+// outlined. For the translation weights it also gives the residual L_conf^t weighs, |t_i - t_gt|
+// under the network's own depth and flow (moving against static cells, and weighted against a
+// plain mean), the weights' effective share of the cells and their share on moving ones. The study itself is sfvo::experiment::study_confidence.
 #include <cxxopts.hpp>
 
 #include <cstdio>
@@ -49,6 +51,13 @@ int main(int argc, char** argv) {
       const auto& t = study.translation_near_far;
       std::printf("  translation weight  near %.4f  far %.4f  near/far %.3f   moving/static %.3f\n", t.mean_a(), t.mean_b(),
                   t.ratio(), study.translation_moving_static.ratio());
+      const auto& r = study.translation_residuals;
+      std::printf("  translation residual |t_i - t_gt|  moving %.4f m  static %.4f m   weighted %.4f m  uniform %.4f m\n",
+                  r.moving_static.mean_a(), r.moving_static.mean_b(), r.weighted(), r.uniform());
+      std::printf("  translation residual, static cells  near %.4f m  far %.4f m\n", r.static_near_far.mean_a(),
+                  r.static_near_far.mean_b());
+      std::printf("  translation weight  effective share %.4f   share on moving cells %.4f\n", r.effective_share(),
+                  r.moving_share());
     }
     if (args.count("json")) {
       sfvo::write_file_atomically(args["json"].as<std::string>(),

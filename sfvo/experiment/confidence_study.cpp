@@ -8,6 +8,8 @@
 
 #include "sfvo/core/error.h"
 #include "sfvo/experiment/sfvo_task.h"
+#include "sfvo/geometry/se3.h"
+#include "sfvo/model/sfvo_objective.h"
 
 namespace sfvo::experiment {
 namespace {
@@ -112,6 +114,33 @@ void WeightRatio::add(const torch::Tensor& weights, const torch::Tensor& in_a, c
 double WeightRatio::mean_a() const { return n_a ? sum_a / static_cast<double>(n_a) : NAN; }
 double WeightRatio::mean_b() const { return n_b ? sum_b / static_cast<double>(n_b) : NAN; }
 
+void TranslationResiduals::add(const torch::Tensor& weights, const torch::Tensor& residual, const torch::Tensor& valid,
+                               const torch::Tensor& moving, const torch::Tensor& near) {
+  const int64_t n = valid.sum().item<int64_t>();
+  if (n == 0) return;
+  const auto statics = valid.logical_and(moving.logical_not());
+  moving_static.add(residual, valid.logical_and(moving), statics);
+  static_near_far.add(residual, statics.logical_and(near), statics.logical_and(near.logical_not()));
+  const auto w = weights.to(torch::kFloat64).masked_select(valid);
+  const auto r = residual.to(torch::kFloat64).masked_select(valid);
+  const double mass = w.sum().item<double>();
+  const double square_mass = w.square().sum().item<double>();
+  ++pairs;
+  uniform_sum += r.mean().item<double>();
+  // A head whose weights all underflowed has no weighted residual and no effective share: NaN, not 0/0 folded.
+  weighted_sum += mass > 0 ? (w * r).sum().item<double>() / mass : NAN;
+  effective_share_sum += square_mass > 0 ? mass * mass / square_mass / static_cast<double>(n) : NAN;
+  moving_mass += weights.to(torch::kFloat64).masked_select(valid.logical_and(moving)).sum().item<double>();
+  total_mass += mass;
+}
+
+double TranslationResiduals::weighted() const { return pairs ? weighted_sum / static_cast<double>(pairs) : NAN; }
+double TranslationResiduals::uniform() const { return pairs ? uniform_sum / static_cast<double>(pairs) : NAN; }
+double TranslationResiduals::effective_share() const {
+  return pairs ? effective_share_sum / static_cast<double>(pairs) : NAN;
+}
+double TranslationResiduals::moving_share() const { return total_mass > 0 ? moving_mass / total_mass : NAN; }
+
 nlohmann::json ConfidenceStudy::to_json() const {
   nlohmann::json figures = {
       {"sequence", sequence},
@@ -128,6 +157,15 @@ nlohmann::json ConfidenceStudy::to_json() const {
     figures["translation_weight_far"] = translation_near_far.mean_b();
     figures["translation_near_over_far"] = translation_near_far.ratio();
     figures["translation_moving_over_static"] = translation_moving_static.ratio();
+    const auto& r = translation_residuals;
+    figures["translation_residual_moving_m"] = r.moving_static.mean_a();
+    figures["translation_residual_static_m"] = r.moving_static.mean_b();
+    figures["translation_residual_static_near_m"] = r.static_near_far.mean_a();
+    figures["translation_residual_static_far_m"] = r.static_near_far.mean_b();
+    figures["translation_residual_weighted_m"] = r.weighted();
+    figures["translation_residual_uniform_m"] = r.uniform();
+    figures["translation_effective_share"] = r.effective_share();
+    figures["translation_weight_share_moving"] = r.moving_share();
   }
   return figures;
 }
@@ -173,6 +211,15 @@ ConfidenceStudy study_confidence(model::SfvoNetwork network, const dataset::Ster
       if (study.decoupled) {
         study.translation_near_far.add(c.translation_forward, near.logical_and(statics), far.logical_and(statics));
         study.translation_moving_static.add(c.translation_forward, movers, statics);
+        // The residual L_conf^t weighs, from the network's own correspondences and the true motion.
+        const auto T = batch.T_next_cur.to(out.correspondences.forward.points.scalar_type());
+        const auto d = model::confidence_direction(out.correspondences.forward, out.correspondences.backward,
+                                                   out.flow_forward, c.rotation_forward, c.translation_forward,
+                                                   rotation_of(T), translation_of(T));
+        const auto residual =
+            (d.X_tgt - torch::matmul(d.X_src, d.R_gt.transpose(1, 2)) - d.t_gt.unsqueeze(1)).norm(2, -1).view_as(depth);
+        const auto matched = valid.logical_and(d.mask.view_as(valid) > 0);
+        study.translation_residuals.add(c.translation_forward, residual, matched, moving, depth <= median);
       }
       study.pairs_with_moving_pixels += movers.any().item<bool>() ? 1 : 0;
       study.moving_pixel_share += moving_full.to(torch::kFloat64).mean().item<double>() / static_cast<double>(count);

@@ -33,6 +33,28 @@ struct WeightRatio {
   double ratio() const { return mean_a() / mean_b(); }
 };
 
+/// What L_conf^t sees of the translation weights on one sequence: the residual |t_i - t_gt| of each
+/// correspondence (t_i = X_tgt - R_gt X_src under the network's own depth and flow, as the loss
+/// computes it), split into moving and static cells, and what the weights make of it. Means over
+/// the pairs with at least one valid correspondence; NaN when there were none.
+struct TranslationResiduals {
+  WeightRatio moving_static;  ///< mean residual on moving cells (a) and static ones (b), metres
+  WeightRatio static_near_far;  ///< mean residual on the nearer (a) and farther (b) static cells, metres
+  double weighted_sum = 0;    ///< sum over pairs of sum_i wbar_i r_i, the loss's inner sum
+  double uniform_sum = 0;     ///< sum over pairs of the plain mean residual
+  double effective_share_sum = 0;  ///< sum over pairs of (sum w)^2 / (sum w^2) / N_valid
+  double moving_mass = 0, total_mass = 0;  ///< translation weight on moving cells, and on all valid cells
+  size_t pairs = 0;
+  /// Shapes: weights, residual, valid, moving, near [1, 1, h, w]; valid, moving, near bool (near:
+  /// the nearer half of the cells, by depth).
+  void add(const torch::Tensor& weights, const torch::Tensor& residual, const torch::Tensor& valid,
+           const torch::Tensor& moving, const torch::Tensor& near);
+  double weighted() const;         ///< mean over pairs of sum_i wbar_i r_i, metres
+  double uniform() const;          ///< mean over pairs of the plain mean residual, metres
+  double effective_share() const;  ///< 1: every valid cell weighs the same; 1/N: one cell carries it all
+  double moving_share() const;     ///< of the translation weight, the part on moving cells
+};
+
 /// What a confidence head does on a sequence with dense ground truth (paper Figs. 6-7): whether far
 /// points get more rotation weight and near points more translation weight (the farther and nearer
 /// halves of each pair's valid static 1/8 pixels, split at their median depth), and whether moving
@@ -45,6 +67,7 @@ struct ConfidenceStudy {
   WeightRatio rotation_far_near, rotation_moving_static;
   bool decoupled = false;  ///< a head with translation maps; the translation ratios are unset otherwise
   WeightRatio translation_near_far, translation_moving_static;
+  TranslationResiduals translation_residuals;  ///< decoupled heads only, as the ratios above
 
   /// The figures as sfvo_confidence_maps writes them.
   nlohmann::json to_json() const;

@@ -132,6 +132,14 @@ TEST_CASE("the study counts the moving cars of a synthetic sequence and draws on
   const auto json = study.to_json();
   CHECK(json.at("pairs") == 3);
   CHECK(json.contains("translation_near_over_far"));
+  // The residuals of every measured pair, finite and with both kinds of cell.
+  const auto& residuals = study.translation_residuals;
+  CHECK(residuals.pairs == 3);
+  CHECK(residuals.moving_static.n_a > 0);
+  CHECK(std::isfinite(residuals.moving_static.ratio()));
+  CHECK(residuals.effective_share() > 0);
+  CHECK(residuals.effective_share() <= 1.0 + 1e-12);
+  CHECK(json.at("translation_residual_uniform_m").get<double>() == Approx(residuals.uniform()));
   // The drawn pair (beyond the measured ones): four panels at twice the 160x96 input, stacked.
   CHECK(drawing.type() == CV_8UC3);
   CHECK(drawing.cols == 2 * 160);
@@ -167,4 +175,33 @@ TEST_CASE("a pair without any valid correspondence adds nothing to the study ins
   // JSON has no NaN: the file holds null.
   CHECK_THAT(study.to_json().dump(), Catch::Contains("\"rotation_far_over_near\":null"));
   CHECK(drawing.rows == 4 * 2 * 96);
+}
+
+TEST_CASE("the translation residuals weigh each cell as L_conf^t does and say how concentrated the weights are",
+          "[experiment][confidence]") {
+  // Four cells: residuals 0.1, 0.5, 2.0 (moving) and one outside the valid set.
+  const auto weights = torch::tensor({0.3, 0.1, 0.6, 0.9}, torch::kFloat64).view({1, 1, 2, 2});
+  const auto residual = torch::tensor({0.1, 0.5, 2.0, std::nan("")}, torch::kFloat64).view({1, 1, 2, 2});
+  const auto valid = torch::tensor({true, true, true, false}).view({1, 1, 2, 2});
+  const auto moving = torch::tensor({false, false, true, true}).view({1, 1, 2, 2});
+  const auto near = torch::tensor({true, false, true, false}).view({1, 1, 2, 2});
+  experiment::TranslationResiduals r;
+  r.add(weights, residual, valid, moving, near);
+  CHECK(r.pairs == 1);
+  CHECK(r.weighted() == Approx((0.3 * 0.1 + 0.1 * 0.5 + 0.6 * 2.0) / 1.0));
+  CHECK(r.uniform() == Approx((0.1 + 0.5 + 2.0) / 3));
+  CHECK(r.effective_share() == Approx(1.0 / (0.09 + 0.01 + 0.36) / 3));
+  CHECK(r.moving_share() == Approx(0.6));
+  CHECK(r.moving_static.mean_a() == Approx(2.0));
+  CHECK(r.moving_static.mean_b() == Approx(0.3));
+  CHECK(r.static_near_far.mean_a() == Approx(0.1));
+  CHECK(r.static_near_far.mean_b() == Approx(0.5));
+  // A pair with no valid cell adds nothing; one whose weights are all 0 has no weighted residual.
+  r.add(weights, residual, torch::zeros_like(valid), moving, near);
+  CHECK(r.pairs == 1);
+  experiment::TranslationResiduals zero;
+  zero.add(torch::zeros_like(weights), residual, valid, moving, near);
+  CHECK(std::isnan(zero.weighted()));
+  CHECK(std::isnan(zero.moving_share()));
+  CHECK(zero.uniform() == Approx((0.1 + 0.5 + 2.0) / 3));
 }
