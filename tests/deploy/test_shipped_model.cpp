@@ -26,8 +26,8 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
           "[deploy][shipped]") {
   const std::string path = shipped_model_path();
   auto model = sfvo::pipeline::load_sfvo_model(path, torch::kCPU);
-  CHECK(model.input_width == 320);
-  CHECK(model.input_height == 96);
+  CHECK(model.input_width == 640);
+  CHECK(model.input_height == 192);
   CHECK(model.solver_mode == sfvo::PnpMode::kDecoupled);
   for (const auto& p : model.module.named_parameters()) CHECK(p.value.scalar_type() == torch::kFloat);
 
@@ -36,16 +36,16 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   synth.layout = "kitti";
   synth.frames = 3;
   synth.seed = 4242;
-  synth.width = 320;
-  synth.height = 96;
+  synth.width = 640;
+  synth.height = 192;
   synth.threads = 2;
   synth.out_dir = sfvo::test::make_temp_dir("sfvo_shipped");
   sfvo::dataset::synthetic::generate_sequence(synth);
   std::shared_ptr<const sfvo::dataset::StereoSequence> sequence =
       sfvo::dataset::open_sequence("kitti-color", synth.out_dir, "00");
   sfvo::dataset::SampleOptions samples;
-  samples.width = 320;
-  samples.height = 96;
+  samples.width = 640;
+  samples.height = 192;
   const auto batch = sfvo::dataset::collate({sfvo::dataset::StereoPairDataset({sequence}, samples).get(0, 0)});
 
   torch::NoGradGuard no_grad;
@@ -54,13 +54,14 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
                                  batch.baseline_m, torch::eye(3).unsqueeze(0), torch::zeros({1, 3})})
                        .toTupleRef()
                        .elements();
-  const auto disparity = out[3].toTensor();  // [1, 1, 12, 40], 1/8 pixels
+  const auto disparity = out[3].toTensor();  // [1, 1, 24, 80], 1/8 pixels
   const auto target = sfvo::loss::reduce_field(batch.disparity, batch.disparity_valid, 8);
   const double epe = sfvo::loss::end_point_error(disparity, target.values, target.valid).item<double>();
   CAPTURE(path, epe);
-  // Measured on this pair: 0.070 (the model shipped in session 38), 0.14 (session 30's), 0.22
-  // (session 5's), 0.94 (session 3's), 5.08 (the untrained network of its config, exported the
-  // same way).
+  // Measured on this pair: 0.121 (the model shipped in session 39, at 640x192, whose 1/8 cells
+  // are half as wide as the earlier models': 0.060 in their units). At 320x96: 0.070 (session
+  // 38's), 0.14 (session 30's), 0.22 (session 5's), 0.94 (session 3's), 5.08 (the untrained
+  // network of its config, exported the same way).
   CHECK(epe < 0.25);
   // The pose, against standing still (the warm start it was given): the pair moves about 0.8 m.
   const auto t = out[1].toTensor().to(torch::kFloat64).view({3});
@@ -68,10 +69,10 @@ TEST_CASE("the shipped model loads and its stereo is a trained network's on a ne
   const double error_m = (t - t_true).norm().item<double>();
   const double motion_m = t_true.norm().item<double>();
   CAPTURE(t, t_true, error_m, motion_m);
-  // Measured: 0.035 m off a 0.775 m motion (session 30's model: 0.280 m, session 5's 0.278 m);
-  // a broken pose path that returns its warm start is off by the whole motion.
+  // Measured: 0.015 m off a 0.775 m motion (session 38's model: 0.035 m, session 30's 0.280 m,
+  // session 5's 0.278 m); a broken pose path that returns its warm start is off by the whole motion.
   CHECK(motion_m > 0.5);
-  CHECK(error_m < 0.2 * motion_m);
+  CHECK(error_m < 0.1 * motion_m);
 }
 
 TEST_CASE("the shipped model computes what its network computes, and exports again to the same", "[deploy][shipped]") {

@@ -60,21 +60,22 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
     CHECK(f.beats_zero_share >= 0.0);
     CHECK(f.beats_zero_share <= 1.0);
     // The shipped model's backward translation weights are all about 0 (they collapsed in its
-    // training, docs/results.md, session 38): a weighted mean of the backward fields does not
-    // exist, and none is made up.
+    // training, docs/results.md, session 38, and stayed there in session 39's runs): a weighted
+    // mean of the backward fields does not exist, and none is made up.
     const bool backward = f.field.rfind("flow_bwd", 0) == 0;
     CHECK(std::isfinite(f.weighted_mean) != backward);
     CHECK((f.weighted_zero_mean > 0.0) != backward);
   }
-  // Measured (the model shipped since session 38): 0.45 px at 1/8 against 1.26 for zero disparity,
-  // on every pair; on this 160x96 sequence, upsampled to the trained 320x96, both flows beat zero
-  // (0.33 against 0.67 forward, 0.28 against 0.75 backward; the model before it: 0.72 against 0.67).
+  // Measured (the model shipped since session 39, trained at 640x192, to which this 160x96
+  // sequence is upsampled): 0.84 px at 1/8 against 2.53 for zero disparity, on every pair; both
+  // flows beat zero (0.31 against 1.34 forward, 0.28 against 1.50 backward). Session 38's model,
+  // at 320x96: 0.45 against 1.26, and 0.33 against 0.67 forward; the one before it: 0.72 against 0.67.
   CHECK(study.fields[0].mean < 0.6 * study.fields[0].zero_mean);
   CHECK(study.fields[0].beats_zero_share == 1.0);
   CHECK(study.fields[1].mean < 0.6 * study.fields[1].zero_mean);
   CHECK(study.fields[2].mean < 0.5 * study.fields[2].zero_mean);
   // Weighted by the head's translation weights, which favour near points (large disparity, large
-  // flow): 1.86 px of disparity against 1.26 unweighted.
+  // flow): 5.14 px of disparity against 2.53 unweighted.
   CHECK(study.fields[0].weighted_zero_mean > 1.3 * study.fields[0].zero_mean);
   CHECK(study.fields[1].weighted_zero_mean > study.fields[1].zero_mean);
   CHECK(study.fields[1].weighted_mean < study.fields[1].weighted_zero_mean);
@@ -96,13 +97,13 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
   REQUIRE(one.fields[1].pair_errors.size() == 1);
   CHECK(one.fields[1].pair_errors[0] == one.fields[1].mean);
   CHECK(one.fields[1].pair_zero_errors[0] == one.fields[1].zero_mean);
-  // Gains, measured: the disparity carries 0.66 of the true one (its error, 0.45 px, is mostly
-  // that shrinking: 0.43 of the 1.26 px the true disparity measures), the flows 0.56 forward and
-  // 0.74 backward. A field taken for another, or a gain of the error, would miss these.
-  CHECK(study.fields[0].gain == Approx(0.66).margin(0.05));
-  CHECK(study.fields[0].weighted_gain == Approx(0.61).margin(0.05));
-  CHECK(study.fields[1].gain == Approx(0.56).margin(0.05));
-  CHECK(study.fields[2].gain == Approx(0.74).margin(0.05));
+  // Gains, measured: the disparity carries 0.74 of the true one (0.57 under the translation
+  // weights), the flows 0.85 forward and 0.89 backward (session 38's model at 320x96: 0.66, 0.61,
+  // 0.56 and 0.74). A field taken for another, or a gain of the error, would miss these.
+  CHECK(study.fields[0].gain == Approx(0.74).margin(0.05));
+  CHECK(study.fields[0].weighted_gain == Approx(0.57).margin(0.05));
+  CHECK(study.fields[1].gain == Approx(0.85).margin(0.05));
+  CHECK(study.fields[2].gain == Approx(0.89).margin(0.05));
   CHECK(std::isfinite(study.fields[1].weighted_gain));
   CHECK(std::isnan(study.fields[2].weighted_gain));  // no backward translation weight, above
   // The global matching before the propagation: trained since session 38 (the model before it
@@ -113,7 +114,7 @@ TEST_CASE("the correspondence study measures the shipped model's disparity again
     CHECK(study.fields[f + 3].mean > study.fields[f].mean);
     CHECK(study.fields[f + 3].mean < 0.6 * study.fields[f + 3].zero_mean);
   }
-  CHECK(study.fields[4].gain == Approx(0.61).margin(0.05));
+  CHECK(study.fields[4].gain == Approx(0.84).margin(0.05));  // session 38's model: 0.61
   REQUIRE(study.fields[2].pair_errors.size() == study.pairs);
   CHECK(study.fields[2].pair_errors[0] == Approx(one.fields[2].mean).epsilon(1e-6));
 
