@@ -121,16 +121,17 @@ void TranslationResiduals::add(const torch::Tensor& weights, const torch::Tensor
   const auto statics = valid.logical_and(moving.logical_not());
   moving_static.add(residual, valid.logical_and(moving), statics);
   static_near_far.add(residual, statics.logical_and(near), statics.logical_and(near.logical_not()));
-  const auto w = weights.to(torch::kFloat64).masked_select(valid);
+  const auto all_weights = weights.to(torch::kFloat64);
+  const auto w = all_weights.masked_select(valid);
   const auto r = residual.to(torch::kFloat64).masked_select(valid);
   const double mass = w.sum().item<double>();
   const double square_mass = w.square().sum().item<double>();
   ++pairs;
   uniform_sum += r.mean().item<double>();
-  // A head whose weights all underflowed has no weighted residual and no effective share: NaN, not 0/0 folded.
+  // A head whose weights all underflowed: NaN rather than a 0/0 folded into a number.
   weighted_sum += mass > 0 ? (w * r).sum().item<double>() / mass : NAN;
   effective_share_sum += square_mass > 0 ? mass * mass / square_mass / static_cast<double>(n) : NAN;
-  moving_mass += weights.to(torch::kFloat64).masked_select(valid.logical_and(moving)).sum().item<double>();
+  moving_mass += all_weights.masked_select(valid.logical_and(moving)).sum().item<double>();
   total_mass += mass;
 }
 

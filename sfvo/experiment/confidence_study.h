@@ -36,7 +36,8 @@ struct WeightRatio {
 /// What L_conf^t sees of the translation weights on one sequence: the residual |t_i - t_gt| of each
 /// correspondence (t_i = X_tgt - R_gt X_src under the network's own depth and flow, as the loss
 /// computes it), split into moving and static cells, and what the weights make of it. Means over
-/// the pairs with at least one valid correspondence; NaN when there were none.
+/// the pairs with at least one valid correspondence; NaN when there were none. A pair whose
+/// weights are all 0 has no weighted residual and no effective share: those two means are NaN.
 struct TranslationResiduals {
   WeightRatio moving_static;  ///< mean residual on moving cells (a) and static ones (b), metres
   WeightRatio static_near_far;  ///< mean residual on the nearer (a) and farther (b) static cells, metres
