@@ -8,7 +8,8 @@
 // one frame: the image, the ground-truth depth and the two forward maps with the moving objects
 // outlined. For the translation weights it also gives the residual L_conf^t weighs, |t_i - t_gt|
 // under the network's own depth and flow (moving against static cells, and weighted against a
-// plain mean), the weights' effective share of the cells and their share on moving ones. The study itself is sfvo::experiment::study_confidence.
+// plain mean), the weights' effective share of the cells and their share on moving ones. The
+// study itself is sfvo::experiment::study_confidence.
 #include <cxxopts.hpp>
 
 #include <cstdio>

@@ -9,6 +9,7 @@
 #include "sfvo/core/error.h"
 #include "sfvo/experiment/sfvo_task.h"
 #include "sfvo/geometry/se3.h"
+#include "sfvo/loss/confidence_loss.h"
 #include "sfvo/model/sfvo_objective.h"
 
 namespace sfvo::experiment {
@@ -217,8 +218,7 @@ ConfidenceStudy study_confidence(model::SfvoNetwork network, const dataset::Ster
         const auto d = model::confidence_direction(out.correspondences.forward, out.correspondences.backward,
                                                    out.flow_forward, c.rotation_forward, c.translation_forward,
                                                    rotation_of(T), translation_of(T));
-        const auto residual =
-            (d.X_tgt - torch::matmul(d.X_src, d.R_gt.transpose(1, 2)) - d.t_gt.unsqueeze(1)).norm(2, -1).view_as(depth);
+        const auto residual = loss::translation_residual(d.X_src, d.X_tgt, d.R_gt, d.t_gt).view_as(depth);
         const auto matched = valid.logical_and(d.mask.view_as(valid) > 0);
         study.translation_residuals.add(c.translation_forward, residual, matched, moving, depth <= median);
       }

@@ -67,6 +67,14 @@ void add_reference_term(LossTerms& terms, const std::string& prefix, const std::
   terms.record(prefix + "ref_" + kind, confidence_reference_loss(w, mask, options).detach());
 }
 
+torch::Tensor translation_residual(const torch::Tensor& X_src, const torch::Tensor& X_tgt, const torch::Tensor& R_gt,
+                                   const torch::Tensor& t_gt) {
+  const torch::Tensor difference = X_tgt - rotate(R_gt, X_src) - t_gt.unsqueeze(1);  // [B, N, 3]
+  // |.| through a clamped square so a correspondence that already agrees (difference 0) has a
+  // finite gradient.
+  return difference.pow(2).sum(2).clamp_min(1e-20).sqrt();  // [B, N]
+}
+
 torch::Tensor confidence_translation_loss(const torch::Tensor& w, const torch::Tensor& mask, const torch::Tensor& X_src,
                                           const torch::Tensor& X_tgt, const torch::Tensor& R_gt,
                                           const torch::Tensor& t_gt, const ConfidenceLossOptions& options) {
@@ -77,11 +85,7 @@ torch::Tensor confidence_translation_loss(const torch::Tensor& w, const torch::T
   check_rotation(kName, R_gt, w);
   TORCH_CHECK(t_gt.dim() == 2 && t_gt.size(0) == w.size(0) && t_gt.size(1) == 3, kName,
               ": expected t_gt [B, 3] with B = ", w.size(0), ", got ", t_gt.sizes());
-  const torch::Tensor t_i = X_tgt - rotate(R_gt, X_src);                         // [B, N, 3]
-  const torch::Tensor difference = t_i - t_gt.unsqueeze(1);                      // [B, N, 3]
-  // |.| through a clamped square so a correspondence that already agrees (difference 0) has a
-  // finite gradient.
-  const torch::Tensor distance = difference.pow(2).sum(2).clamp_min(1e-20).sqrt();  // [B, N]
+  const torch::Tensor distance = translation_residual(X_src, X_tgt, R_gt, t_gt);  // [B, N]
   const torch::Tensor w_bar = normalized_weights(w, mask, options.weight_epsilon);
   return torch::log1p(weighted_sum(w_bar, mask, distance)).mean();
 }

@@ -45,6 +45,13 @@ void add_reference_term(LossTerms& terms, const std::string& prefix, const std::
                         const torch::Tensor& log_w, const torch::Tensor& mask, const ConfidenceLossOptions& options,
                         const char* caller, const std::string& needs);
 
+/// |t_i - t_gt| per correspondence, with the implicit translation t_i = X_tgt,i - R_gt X_src,i: what
+/// L_conf^t weighs. The norm goes through a square clamped at 1e-20, so a correspondence that agrees
+/// exactly keeps a finite gradient. Shapes: X_src, X_tgt [B, N, 3]; R_gt [B, 3, 3]; t_gt [B, 3] ->
+/// [B, N]. Units: metres.
+torch::Tensor translation_residual(const torch::Tensor& X_src, const torch::Tensor& X_tgt, const torch::Tensor& R_gt,
+                                   const torch::Tensor& t_gt);
+
 /// L_conf^t = mean over the batch of log(1 + sum_i wbar_i |t_i - t_gt|), with the implicit
 /// per-correspondence translation t_i = X_tgt,i - R_gt X_src,i and wbar = w mask / (sum w mask + eps).
 /// Frames: (R_gt, t_gt) map the source frame into the target frame (X_tgt = R_gt X_src + t_gt); for
